@@ -1,0 +1,57 @@
+"""Scalar constants of one run, resolved from a Case, in the form the numba kernels take."""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from ..kernels import kernel_info
+
+EOS_LINEAR, EOS_TAIT = 0, 1
+VISC_MONAGHAN, VISC_MORRIS = 0, 1
+
+
+class SolverConstants(NamedTuple):
+    kid: int            # kernel id (sphcli.kernels)
+    h: float            # smoothing length
+    sigma_h4: float     # sigma / h^4: grad_i W_ij = sigma_h4 * G(q) * r_ij
+    dx: float
+    L: float            # tank length
+    H: float            # still-water depth
+    g: float
+    rho0: float
+    c0: float
+    nu: float           # kinematic viscosity
+    eos: int            # EOS_LINEAR | EOS_TAIT
+    gamma: float        # Tait exponent
+    viscous_term: int   # VISC_MONAGHAN | VISC_MORRIS
+    delta: float        # delta-SPH coefficient (0: none)
+    ghost_hydrostatic: bool
+    skin: float         # Verlet skin (absolute length)
+
+
+def constants_from_case(case) -> SolverConstants:
+    """Resolve every scalar the solver needs from a validated Case."""
+    d, p = case.discretization, case.physics
+    info = kernel_info(d.kernel)
+    h = case.h
+    return SolverConstants(
+        kid=info.kid, h=h, sigma_h4=info.sigma / h ** 4, dx=case.dx, L=case.L, H=p.H, g=p.g,
+        rho0=p.rho0, c0=case.c0, nu=case.nu,
+        eos=EOS_TAIT if p.eos == "tait" else EOS_LINEAR, gamma=float(p.tait_gamma),
+        viscous_term=VISC_MORRIS if d.viscous_term == "morris" else VISC_MONAGHAN,
+        delta=float(d.density_diffusion), ghost_hydrostatic=bool(d.ghost_hydrostatic),
+        skin=float(case.solver.neighbour_skin) * h,
+    )
+
+
+def time_step(c: SolverConstants, cfl: float, umax: float) -> float:
+    """SPEC §5.3 time step, with the acoustic length min(h, 2dx) instead of h.
+
+    Departure from SPEC: the acoustic limit follows dx, not h (SPEC part 0 observation,
+    re-measured in benchmarks/stability.py), so dt_ac = CFL*min(h, 2dx)/(c0 + max|u|);
+    at dx/h = 0.5 this is exactly SPEC's CFL*h/(c0 + max|u|).
+    """
+    dt = cfl * min(c.h, 2.0 * c.dx) / (c.c0 + umax)
+    if c.nu > 0.0:
+        dt = min(dt, 0.125 * c.h * c.h / c.nu)
+    return min(dt, 0.25 * math.sqrt(c.h / c.g))

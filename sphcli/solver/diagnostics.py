@@ -1,0 +1,66 @@
+"""Energies of the fluid particles (SPEC §9) and the health check that stops unstable runs."""
+import math
+
+import numba as nb
+import numpy as np
+
+from .eos import internal_energy, pressure
+
+# health codes
+HEALTHY, NOT_FINITE, LEFT_TANK, DENSITY_BAND = 0, 1, 2, 3
+HEALTH_MESSAGES = {
+    NOT_FINITE: "a field is NaN or infinite",
+    LEFT_TANK: "a particle left the tank",
+    DENSITY_BAND: "density left the band |rho/rho0 - 1| < {band}",
+}
+
+
+@nb.njit(cache=True)
+def energies(n, X, Y, U, V, RHO, m, y_init, g, rho0, c0, eos, gamma):
+    """E_k = 1/2 sum m|u|^2, E_p = g sum m (y - y0), E_c = sum m e(rho) (SPEC §9), per unit width."""
+    ek = 0.0
+    ep = 0.0
+    ec = 0.0
+    for i in range(n):
+        ek += 0.5 * m[i] * (U[i] * U[i] + V[i] * V[i])
+        ep += g * m[i] * (Y[i] - y_init[i])
+        ec += m[i] * internal_energy(RHO[i], rho0, c0, eos, gamma)
+    return ek, ep, ec
+
+
+@nb.njit(cache=True, parallel=True)
+def compute_pressure(n, RHO, P, rho0, c0, eos, gamma):
+    for i in nb.prange(n):
+        P[i] = pressure(RHO[i], rho0, c0, eos, gamma)
+
+
+@nb.njit(cache=True)
+def max_speed(n, U, V):
+    s = 0.0
+    for i in range(n):
+        s = max(s, U[i] * U[i] + V[i] * V[i])
+    return math.sqrt(s)
+
+
+@nb.njit(cache=True)
+def max_displacement(n, X, Y, xb, yb):
+    d = 0.0
+    for i in range(n):
+        dx = X[i] - xb[i]
+        dy = Y[i] - yb[i]
+        d = max(d, dx * dx + dy * dy)
+    return math.sqrt(d)
+
+
+@nb.njit(cache=True)
+def check_health(n, X, Y, U, V, RHO, L, H, rho0, band):
+    """Return (code, particle) of the first problem found, or (HEALTHY, -1)."""
+    for i in range(n):
+        if not (np.isfinite(X[i]) and np.isfinite(Y[i]) and np.isfinite(U[i])
+                and np.isfinite(V[i]) and np.isfinite(RHO[i])):
+            return NOT_FINITE, i
+        if X[i] < 0.0 or X[i] > L or Y[i] < -H or Y[i] > H:
+            return LEFT_TANK, i
+        if abs(RHO[i] / rho0 - 1.0) > band:
+            return DENSITY_BAND, i
+    return HEALTHY, -1

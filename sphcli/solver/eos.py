@@ -1,0 +1,32 @@
+"""Equations of state and the compressible internal energy (SPEC §2.2, §9)."""
+import math
+
+import numba as nb
+
+from .constants import EOS_TAIT
+
+
+@nb.njit(cache=True, inline="always")
+def pressure(rho, rho0, c0, eos, gamma):
+    """Linear p = c0^2 (rho - rho0); Tait p = rho0 c0^2/gamma [(rho/rho0)^gamma - 1]."""
+    if eos == EOS_TAIT:
+        return rho0 * c0 * c0 / gamma * ((rho / rho0) ** gamma - 1.0)
+    return c0 * c0 * (rho - rho0)
+
+
+@nb.njit(cache=True, inline="always")
+def density(p, rho0, c0, eos, gamma):
+    """Inverse of `pressure`."""
+    if eos == EOS_TAIT:
+        return rho0 * (1.0 + gamma * p / (rho0 * c0 * c0)) ** (1.0 / gamma)
+    return rho0 + p / (c0 * c0)
+
+
+@nb.njit(cache=True, inline="always")
+def internal_energy(rho, rho0, c0, eos, gamma):
+    """Specific energy e(rho) = int_rho0^rho p/s^2 ds (SPEC §9); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
+    if eos == EOS_TAIT:
+        b = rho0 * c0 * c0 / gamma
+        return b * ((rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0)) / ((gamma - 1.0) * rho0 ** gamma)
+                    + 1.0 / rho - 1.0 / rho0)
+    return c0 * c0 * (math.log(rho / rho0) + rho0 / rho - 1.0)

@@ -1,0 +1,52 @@
+"""Classical fourth-order Runge-Kutta on (x, y, u, v, rho) (SPEC §5.3), without allocation.
+
+Per stage s with derivative k_s:  acc += w_acc k_s  and  z = z_base + dt_stage k_s,
+with (w_acc, dt_stage) = (1, dt/2), (2, dt/2), (2, dt), then z = z_base + dt/6 acc.
+"""
+import numba as nb
+
+
+@nb.njit(cache=True, parallel=True)
+def rk4_stage(n, X, Y, U, V, RHO, du, dv, drho, base, acc, w_acc, dt_stage, first):
+    """One intermediate RK4 stage. base/acc are (5, n) arrays in the order x, y, u, v, rho."""
+    for i in nb.prange(n):
+        k0, k1, k2, k3, k4 = U[i], V[i], du[i], dv[i], drho[i]
+        if first:
+            acc[0, i] = k0
+            acc[1, i] = k1
+            acc[2, i] = k2
+            acc[3, i] = k3
+            acc[4, i] = k4
+        else:
+            acc[0, i] += w_acc * k0
+            acc[1, i] += w_acc * k1
+            acc[2, i] += w_acc * k2
+            acc[3, i] += w_acc * k3
+            acc[4, i] += w_acc * k4
+        X[i] = base[0, i] + dt_stage * k0
+        Y[i] = base[1, i] + dt_stage * k1
+        U[i] = base[2, i] + dt_stage * k2
+        V[i] = base[3, i] + dt_stage * k3
+        RHO[i] = base[4, i] + dt_stage * k4
+
+
+@nb.njit(cache=True, parallel=True)
+def rk4_final(n, X, Y, U, V, RHO, du, dv, drho, base, acc, dt):
+    """Last stage: z = z_base + dt/6 (k1 + 2 k2 + 2 k3 + k4)."""
+    s = dt / 6.0
+    for i in nb.prange(n):
+        X[i] = base[0, i] + s * (acc[0, i] + U[i])
+        Y[i] = base[1, i] + s * (acc[1, i] + V[i])
+        U[i] = base[2, i] + s * (acc[2, i] + du[i])
+        V[i] = base[3, i] + s * (acc[3, i] + dv[i])
+        RHO[i] = base[4, i] + s * (acc[4, i] + drho[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def save_base(n, X, Y, U, V, RHO, base):
+    for i in nb.prange(n):
+        base[0, i] = X[i]
+        base[1, i] = Y[i]
+        base[2, i] = U[i]
+        base[3, i] = V[i]
+        base[4, i] = RHO[i]
