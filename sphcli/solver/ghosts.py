@@ -69,3 +69,36 @@ def ghost_capacity(nx: int, ny: int, band_cells: float) -> int:
     """Generous upper bound on the number of ghosts for an nx-by-ny lattice."""
     b = int(np.ceil(band_cells)) + 2
     return 2 * ny * b + nx * b + 2 * b * b + 64
+
+
+def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, int]:
+    """Fluid fields plus their mirrored ghosts (for post-processing, e.g. vorticity).
+
+    `fields` holds x, y, u, v, rho, m of the fluid particles; returns (arrays of fluid then
+    ghosts with keys x, y, u, v, rho, p, m, vol, parent), n_fluid). Ghosts within `band`
+    (default 2h) of a wall, built exactly as the solver builds them.
+    """
+    from .constants import constants_from_case
+    from .diagnostics import compute_pressure
+
+    c = constants_from_case(case)
+    band = 2.0 * c.h if band is None else band
+    n = fields["x"].size
+    cap_g = ghost_capacity(case.nx, case.ny, band / c.dx) + n
+    parent = np.zeros(cap_g, np.int64)
+    kind = np.zeros(cap_g, np.int64)
+    x = np.ascontiguousarray(fields["x"], dtype=np.float64)
+    y = np.ascontiguousarray(fields["y"], dtype=np.float64)
+    g = find_ghost_parents(x, y, n, c.L, c.H, band, parent, kind)
+    arr = {k: np.zeros(n + g) for k in ("x", "y", "u", "v", "rho", "p", "vol", "m")}
+    for k in ("x", "y", "u", "v", "rho", "m"):
+        arr[k][:n] = fields[k]
+    compute_pressure(n, arr["rho"], arr["p"], c.rho0, c.c0, c.eos, c.gamma)
+    update_ghosts(arr["x"], arr["y"], arr["u"], arr["v"], arr["p"], arr["rho"], arr["vol"],
+                  arr["m"], n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos,
+                  c.gamma, c.ghost_hydrostatic)
+    arr["m"][n:] = arr["m"][parent[:g]]
+    arr["vol"][:n] = arr["m"][:n] / arr["rho"][:n]
+    arr["parent"] = np.concatenate([np.arange(n), parent[:g]])
+    arr["kind"] = np.concatenate([np.full(n, -1), kind[:g]])
+    return arr, n

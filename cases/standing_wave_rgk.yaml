@@ -1,0 +1,26 @@
+# Same as standing_wave.yaml (Re = 500, H/dx = 50, dx/h = 0.5, 3 periods) with the renormalised Gaussian kernel (RGK).
+# Any key left out takes its default from sphcli/case.py (SPEC part 0).
+name: standing_wave_re500_rgk
+physics:
+  Re: 500
+  epsilon: 0.1
+  H: 1.0
+  L: null            # null -> 2*H (one wavelength)
+  g: 9.81
+  rho0: 1000.0
+  c0_factor: 10      # c0 = c0_factor * sqrt(g H)
+  eos: linear
+discretization:
+  kernel: renormalized_gaussian
+  H_dx: 50
+  dx_h: 0.5
+  viscous_term: monaghan
+  density_diffusion: 0.0
+  ghost_hydrostatic: true
+time:
+  periods: 3.0
+  cfl: 1.0
+output:
+  energy_every: 10
+  snapshot_every: 0.5   # in periods
+  vtu: false

@@ -1,0 +1,187 @@
+"""Energy decay rate (SPEC §9, both methods) and the energy budget (SPEC part 0, "Beyond the paper").
+
+Method 1 (`fit_ek_maxima`): least squares of ln E_k at its local maxima (t ~ nT/2, n >= 1)
+against t. For E_k = E0 e^{-beta t} cos^2(omega t) the maxima sit at t_n = nT/2 - delta with a
+common factor cos^2(omega delta), so the slope is exactly -beta: the fit is unbiased.
+
+Method 2 (`fit_em_ripple`): ln E_m over t in [T, t_end]. With dE/dt = -2 beta E_k and
+E_k = E cos^2(omega t), ln E_m = c - beta (t + sin(2 omega t)/(2 omega)) exactly; a straight line
+in t over [T, 3T] would be biased by about -2 % (the ripple), so the fit regresses ln E_m on
+tau = t + sin(2 omega t)/(2 omega), linear in (c, beta) for the known omega. The plain
+straight-line slope is reported alongside (`beta_linear`) for comparison.
+
+Budget (`energy_budget`): E_m(t) - E_m(0) = W_nu(t) + R(t), where W_nu = int P_nu dt is the work
+of the viscous term (recorded by the solver) and R everything else (ghost walls, time stepping,
+particle noise): the numerical dissipation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class DecayFit:
+    """A fitted energy decay rate beta (1/s) and what it was fitted on."""
+
+    method: str
+    beta: float
+    t_start: float
+    t_end: float
+    n_points: int
+    times: list = field(default_factory=list)    # E_k maxima times (method 1)
+    values: list = field(default_factory=list)   # E_k at those maxima
+    beta_linear: float = float("nan")            # method 2: plain straight-line slope
+    rms_residual: float = float("nan")           # of ln E about the fit
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _peak_refine(t3, f3):
+    """Vertex (t*, f*) of the parabola through three points (non-uniform spacing allowed)."""
+    (t0, t1, t2), (f0, f1, f2) = t3, f3
+    d = (t0 - t1) * (t0 - t2) * (t1 - t2)
+    if d == 0.0:
+        return t1, f1
+    a = (t2 * (f1 - f0) + t1 * (f0 - f2) + t0 * (f2 - f1)) / d
+    b = (t2 * t2 * (f0 - f1) + t1 * t1 * (f2 - f0) + t0 * t0 * (f1 - f2)) / d
+    if a >= 0.0:
+        return t1, f1
+    ts = -b / (2.0 * a)
+    if not (min(t0, t2) <= ts <= max(t0, t2)):
+        return t1, f1
+    c = f1 - a * t1 * t1 - b * t1
+    return ts, a * ts * ts + b * ts + c
+
+
+def ek_maxima(t, ek, period: float):
+    """Local maxima of E_k near t = nT/2, n = 1, 2, ... (SPEC §9 method 1).
+
+    In each window [nT/2 - T/4, nT/2 + T/4] the largest sample is taken if it is a true interior
+    maximum (a sample on each side, not on the window edge); its time and value are refined by a
+    parabola through ln E_k at the three samples around it. Returns (times, values) arrays.
+    """
+    t = np.asarray(t, dtype=float)
+    ek = np.asarray(ek, dtype=float)
+    good = np.isfinite(t) & np.isfinite(ek) & (ek > 0)
+    t, ek = t[good], ek[good]
+    times, values = [], []
+    if t.size < 3:
+        return np.array(times), np.array(values)
+    n_max = int(math.floor((t[-1] + 0.25 * period) / (0.5 * period)))
+    for n in range(1, n_max + 1):
+        c = 0.5 * n * period
+        win = np.nonzero((t >= c - 0.25 * period) & (t <= c + 0.25 * period))[0]
+        if win.size < 3:
+            continue
+        k = win[np.argmax(ek[win])]
+        if k == win[0] or k == win[-1] or k == 0 or k == t.size - 1:
+            continue
+        ts, lf = _peak_refine(t[k - 1:k + 2], np.log(ek[k - 1:k + 2]))
+        times.append(ts)
+        values.append(math.exp(lf))
+    return np.array(times), np.array(values)
+
+
+def fit_ek_maxima(t, ek, period: float) -> DecayFit:
+    """beta = -slope of the least-squares line through ln E_k at its maxima (SPEC §9 method 1)."""
+    times, values = ek_maxima(t, ek, period)
+    if times.size < 2:
+        return DecayFit("ek_maxima", float("nan"), float("nan"), float("nan"), int(times.size),
+                        times.tolist(), values.tolist(),
+                        note="fewer than two E_k maxima (run shorter than one period?)")
+    A = np.column_stack([np.ones_like(times), times])
+    coef, *_ = np.linalg.lstsq(A, np.log(values), rcond=None)
+    res = np.log(values) - A @ coef
+    return DecayFit("ek_maxima", float(-coef[1]), float(times[0]), float(times[-1]),
+                    int(times.size), times.tolist(), values.tolist(),
+                    rms_residual=float(np.sqrt(np.mean(res ** 2))))
+
+
+def fit_em_ripple(t, em, omega: float, t_start: float, t_end: float | None = None) -> DecayFit:
+    """beta from ln E_m = c - beta (t + sin(2 omega t)/(2 omega)) on [t_start, t_end]
+    (SPEC §9 method 2, with the cos^2 ripple of the dissipation rate taken into the model)."""
+    t = np.asarray(t, dtype=float)
+    em = np.asarray(em, dtype=float)
+    t_end = float(t[-1]) if t_end is None else float(t_end)
+    sel = (t >= t_start - 1e-12) & (t <= t_end + 1e-12) & np.isfinite(em) & (em > 0)
+    if sel.sum() < 3 or t_end - t_start <= 0:
+        return DecayFit("em_ripple", float("nan"), float(t_start), t_end, int(sel.sum()),
+                        note=f"no E_m samples after t = {t_start:.4g} s "
+                             "(run shorter than the skipped transient)")
+    ts, le = t[sel], np.log(em[sel])
+    tau = ts + np.sin(2.0 * omega * ts) / (2.0 * omega)
+    A = np.column_stack([np.ones_like(tau), tau])
+    coef, *_ = np.linalg.lstsq(A, le, rcond=None)
+    res = le - A @ coef
+    lin, *_ = np.linalg.lstsq(np.column_stack([np.ones_like(ts), ts]), le, rcond=None)
+    return DecayFit("em_ripple", float(-coef[1]), float(ts[0]), float(ts[-1]), int(ts.size),
+                    beta_linear=float(-lin[1]), rms_residual=float(np.sqrt(np.mean(res ** 2))))
+
+
+def effective_reynolds(beta: float, k: float, H: float, g: float) -> float:
+    """Re_eff = H sqrt(gH) / nu_eff with nu_eff = beta / (4 k^2) (SPEC §9)."""
+    if not (beta > 0):
+        return float("inf") if beta == 0 else float("nan")
+    return H * math.sqrt(g * H) / (beta / (4.0 * k * k))
+
+
+def energy_budget(energy: dict) -> dict:
+    """Split E_m(t) - E_m(0) into the viscous work W_nu and the rest (SPEC part 0, "Beyond the paper").
+
+    Returns time series (t, dEm, Wnu, rest) and the final values as fractions of E_m(0).
+    """
+    t = np.asarray(energy["t"], dtype=float)
+    em = np.asarray(energy["Em"], dtype=float)
+    w = np.asarray(energy.get("Wnu", np.zeros_like(em)), dtype=float)
+    if em.size == 0:
+        raise ValueError("empty energy series")
+    em0 = float(em[0])
+    dem = em - em0
+    rest = dem - w
+    scale = em0 if em0 != 0 else float("nan")
+    # largest excursion of the numerical part over the run (it need not be monotonic)
+    k = int(np.argmax(np.abs(rest))) if rest.size else 0
+    return dict(
+        t=t, dEm=dem, Wnu=w, rest=rest, Em0=em0,
+        dEm_frac=float(dem[-1] / scale), Wnu_frac=float(w[-1] / scale),
+        numerical_frac=float(rest[-1] / scale), numerical_max_frac=float(rest[k] / scale),
+        viscous_share=float(w[-1] / dem[-1]) if dem[-1] != 0 else float("nan"),
+    )
+
+
+def analyze_energy(run, skip_periods: float = 1.0) -> dict:
+    """Decay rates (both SPEC §9 methods) with beta/beta_L, beta/beta_exact, Re_eff, and the budget."""
+    from .. import theory
+
+    case = run.case
+    p = case.physics
+    e = run.energy
+    if "t" not in e or "Ek" not in e or np.asarray(e["t"]).size == 0:
+        from . import AnalysisError
+
+        raise AnalysisError(f"{run.file}: the energy series is empty")
+    t, ek, em = (np.asarray(e[k], dtype=float) for k in ("t", "Ek", "Em"))
+    T, om, k = case.period, case.omega, case.k
+    beta_l = float(theory.lighthill_beta(p.Re, p.H, p.g, case.L))
+    beta_x = float(theory.exact_beta(p.Re, p.H, p.g, case.L))
+    fits = {"ek_maxima": fit_ek_maxima(t, ek, T),
+            "em_ripple": fit_em_ripple(t, em, om, skip_periods * T)}
+    out = dict(run=str(run.dir), name=case.name, kernel=case.discretization.kernel,
+               Re=p.Re, H_dx=case.discretization.H_dx, dx_h=case.discretization.dx_h,
+               epsilon=p.epsilon, periods=float(t[-1] / T), status=str(run.attrs.get("status", "")),
+               beta_lighthill=beta_l, beta_exact=beta_x, period=T)
+    for name, f in fits.items():
+        d = f.to_dict()
+        d["beta_over_lighthill"] = f.beta / beta_l if beta_l > 0 else float("nan")
+        d["beta_over_exact"] = f.beta / beta_x if beta_x > 0 else float("nan")
+        d["Re_eff"] = effective_reynolds(f.beta, k, p.H, p.g)
+        out[name] = d
+    b = energy_budget(e)
+    out["budget"] = {k_: v for k_, v in b.items() if not isinstance(v, np.ndarray)}
+    out["Ek_final_ratio"] = float(ek[-1] / ek[0]) if ek[0] > 0 else float("nan")
+    return out

@@ -1,0 +1,233 @@
+"""Figures of the analyses (matplotlib, Agg backend, imported lazily: start-up time matters).
+
+Axes use the non-dimensional units of SPEC: t sqrt(g/H), x/H, y/H, omega sqrt(H/g), q = r/h,
+E/E(0). Every function writes one file and returns its path.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+FORMATS = ("png", "pdf", "svg")
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 150, "font.size": 10,
+                         "axes.grid": True, "grid.alpha": 0.3, "legend.fontsize": 8})
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def _fmt_re(re: float) -> str:
+    return "inf" if math.isinf(re) else f"{re:g}"
+
+
+def run_label(case) -> str:
+    """Legend text naming kernel, Re, H/dx and dx/h of a run."""
+    from ..kernels import KERNELS
+
+    d = case.discretization
+    return (f"{KERNELS[d.kernel].label}, Re {_fmt_re(case.physics.Re)}, "
+            f"H/dx {d.H_dx}, dx/h {d.dx_h:.3g}")
+
+
+def plot_energy_decay(runs, path, log: bool = False, maxima=None) -> Path:
+    """E_k/E_k(0) against t sqrt(g/H) for all runs, with the Lighthill (SPEC §3.1) and exact
+    linear (§3.3) curves of each distinct physical set-up (paper figs. 5, 10, 12, 16).
+
+    `runs` is a list of Run objects; `maxima` an optional list (per run) of (times, values) of
+    the E_k maxima used by the decay fit, drawn as markers.
+    """
+    from .. import theory
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    t_max = 0.0
+    setups = {}
+    for n, run in enumerate(runs):
+        case, e = run.case, run.energy
+        p = case.physics
+        ts = math.sqrt(p.g / p.H)
+        ek = np.asarray(e["Ek"])
+        if ek.size == 0 or ek[0] <= 0:
+            continue
+        line, = ax.plot(e["t"] * ts, ek / ek[0], lw=1.2, label=run_label(case))
+        if maxima is not None and maxima[n] is not None and len(maxima[n][0]):
+            tm, vm = maxima[n]
+            ax.plot(np.asarray(tm) * ts, np.asarray(vm) / ek[0], "o", ms=3.5, mfc="none",
+                    color=line.get_color())
+        t_max = max(t_max, float(e["t"][-1]) * ts)
+        setups.setdefault((p.Re, p.epsilon, p.H, p.g, case.L), float(e["t"][-1]))
+        setups[(p.Re, p.epsilon, p.H, p.g, case.L)] = max(setups[(p.Re, p.epsilon, p.H, p.g,
+                                                                   case.L)], float(e["t"][-1]))
+    for (re, eps, H, g, L), t_end in setups.items():
+        tt = np.linspace(0.0, t_end, 1200)
+        ts = math.sqrt(g / H)
+        tag = f" (Re {_fmt_re(re)})" if len(setups) > 1 else ""
+        ax.plot(tt * ts, theory.lighthill_ek_ratio(tt, re, eps, H, g, L), "k--", lw=0.9,
+                label="Lighthill, eq. (8)" + tag)
+        ax.plot(tt * ts, theory.exact_ek_ratio(tt, re, eps, H, g, L), ":", color="0.35", lw=1.4,
+                label="exact linear (Wu et al.)" + tag)
+    ax.set_xlabel(r"$t\,\sqrt{g/H}$")
+    ax.set_ylabel(r"$E_k / E_k(0)$")
+    ax.set_xlim(0.0, t_max if t_max > 0 else None)
+    if log:
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=max(1e-4, ax.get_ylim()[0]))
+    else:
+        ax.set_ylim(0.0, 1.05)
+    ax.set_title("Kinetic energy decay of the viscous standing wave")
+    ax.legend(loc="upper right" if not log else "lower left", ncol=1, framealpha=0.9)
+    return _save(fig, path)
+
+
+def plot_energy_budget(runs, budgets, path) -> Path:
+    """E_m - E_m(0), the viscous work W_nu and the rest (numerical dissipation), all / E_m(0),
+    against t sqrt(g/H) (SPEC part 0, "Beyond the paper")."""
+    plt = _plt()
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True,
+                                 gridspec_kw=dict(height_ratios=[3, 2]))
+    for run, b in zip(runs, budgets):
+        p = run.case.physics
+        ts = math.sqrt(p.g / p.H)
+        em0 = b["Em0"]
+        lab = run_label(run.case)
+        line, = a1.plot(b["t"] * ts, b["dEm"] / em0, lw=1.1, zorder=3,
+                        label=lab + r": $E_m - E_m(0)$")
+        a1.plot(b["t"] * ts, b["Wnu"] / em0, "-", lw=5, alpha=0.3, color=line.get_color(),
+                zorder=2, label=lab + r": $W_\nu = \int P_\nu\,dt$ (viscous work)")
+        a2.plot(b["t"] * ts, 100.0 * b["rest"] / em0, lw=1.2, color=line.get_color(), label=lab)
+    a1.set_ylabel(r"energy change $/\,E_m(0)$")
+    a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + $ numerical")
+    a1.legend(framealpha=0.9)
+    a2.axhline(0.0, color="k", lw=0.6)
+    a2.set_ylabel(r"$(E_m - E_m(0) - W_\nu)/E_m(0)$ [%]")
+    a2.set_xlabel(r"$t\,\sqrt{g/H}$")
+    return _save(fig, path)
+
+
+def plot_vorticity(snap, omega, case, path, vmax: float | None = None, title_extra: str = "") -> Path:
+    """Particles coloured by omega sqrt(H/g), symmetric colour scale (paper figs. 6, 7, 13, 14)."""
+    plt = _plt()
+    p = case.physics
+    w = np.asarray(omega) * math.sqrt(p.H / p.g)
+    if vmax is None:
+        vmax = float(np.percentile(np.abs(w), 99.5)) if w.size else 1.0
+        vmax = vmax if vmax > 0 else 1.0
+    aspect = case.L / (1.2 * p.H)
+    fig, ax = plt.subplots(figsize=(8.0, 8.0 / aspect * 0.95 + 0.6))
+    # markers about one lattice spacing across (axes ~6.4 in wide for the tank length)
+    dx_pt = 6.4 * 72.0 * case.dx / case.L
+    s = float(np.clip((1.15 * dx_pt) ** 2, 0.02, 80.0))
+    ax.set_facecolor("0.82")   # zero vorticity is white: the grey shows the fluid's outline
+    order = np.argsort(np.abs(w))    # strongest on top
+    sc = ax.scatter(snap["x"][order] / p.H, snap["y"][order] / p.H, c=w[order], s=s,
+                    cmap="RdBu_r", vmin=-vmax, vmax=vmax, linewidths=0, rasterized=True)
+    ax.set_aspect("equal")
+    ax.set_xlim(0.0, case.L / p.H)
+    ax.set_ylim(-1.0, 0.2 * 1.0)
+    ax.grid(False)
+    ax.set_xlabel("x / H")
+    ax.set_ylabel("y / H")
+    ax.set_title(f"{run_label(case)}, t = {snap['t'] / case.period:.3g} T{title_extra}")
+    cb = fig.colorbar(sc, ax=ax, shrink=0.85, pad=0.02, extend="both")
+    cb.set_label(r"$\omega\,\sqrt{H/g}$")
+    return _save(fig, path)
+
+
+def plot_rdf(result, reference, case, path) -> Path:
+    """rho_r(q) of a snapshot against the initial lattice's spikes (paper figs. 8, 9, 11, 15, 17)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.0, 4.0))
+    q0, r0 = reference["q"], reference["rho_r"]
+    nz = r0 > 0
+    ax.vlines(q0[nz], 0.0, r0[nz], color="0.6", lw=2.5, label="initial lattice", zorder=1)
+    ax.step(result["q"], result["rho_r"], where="mid", lw=1.1, color="C3", zorder=2,
+            label=f"t = {result['periods']:.3g} T")
+    ax.axhline(1.0, color="k", lw=0.6, ls=":", label="uniform random")
+    ax.set_xlim(0.0, 2.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel(r"$q = r/h$")
+    ax.set_ylabel(r"$\rho_r(q)$")
+    which = "all particles" if result.get("all_particles") else "samples > 2h from walls and surface"
+    ax.set_title(f"Radial particle density, {run_label(case)}\n"
+                 f"{which}; clustering index {result['clustering']:.3g}", fontsize=9)
+    ax.legend(framealpha=0.9)
+    return _save(fig, path)
+
+
+def plot_kernels(names, path) -> Path:
+    """W(q) h^2 and W''(q) h^4 of each kernel (paper fig. 1), zeros of W'' marked."""
+    from ..kernels import KERNELS, Kernel
+
+    plt = _plt()
+    q = np.linspace(0.0, 2.0, 801)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.0, 3.8))
+    for n in names:
+        k = Kernel(n)
+        lab = KERNELS[n].label
+        line, = a1.plot(q, k.sigma * k.w(q), lw=1.4, label=lab)
+        a2.plot(q, k.sigma * k.d2w(q), lw=1.4, color=line.get_color(), label=lab)
+        z = k.second_derivative_zero()
+        if math.isfinite(z):
+            a2.plot([z], [0.0], "o", ms=4, color=line.get_color())
+            a2.annotate(f"{z:.4g}", (z, 0.0), textcoords="offset points", xytext=(4, 6),
+                        fontsize=8, color=line.get_color())
+    a2.axhline(0.0, color="k", lw=0.6)
+    a1.set_xlabel("q = r/h")
+    a2.set_xlabel("q = r/h")
+    a1.set_ylabel(r"$W\,h^2$")
+    a2.set_ylabel(r"$W''\,h^4$")
+    a1.set_title("kernel")
+    a2.set_title("second derivative (W'' < 0: tensile-unstable band)")
+    a1.legend()
+    a2.legend()
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_spectra(names, path, crossover: float | None = None, k_max: float = 3.0) -> Path:
+    """|W^(k_n)| on a log axis, k_n = kappa h/(2 pi) in [0, 3] (SPEC §4.4, paper fig. 2);
+    negative lobes drawn dashed."""
+    from ..kernels import KERNELS
+    from .kernelprops import spectrum
+
+    plt = _plt()
+    kn = np.linspace(0.0, k_max, 601)
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for n in names:
+        f = spectrum(n, kn)
+        pos = np.where(f > 0, f, np.nan)
+        neg = np.where(f < 0, -f, np.nan)
+        line, = ax.plot(kn, pos, lw=1.4, label=KERNELS[n].label)
+        if np.isfinite(neg).any():
+            ax.plot(kn, neg, "--", lw=1.2, color=line.get_color(),
+                    label=KERNELS[n].label + r" ($\hat W < 0$)")
+    if crossover is not None and math.isfinite(crossover):
+        ax.axvline(crossover, color="0.4", lw=0.8, ls=":")
+        ax.annotate(f"crossover k_n = {crossover:.4g}", (crossover, 0.3), textcoords="offset points",
+                    xytext=(5, 0), fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylim(1e-8, 1.5)
+    ax.set_xlim(0.0, k_max)
+    ax.set_xlabel(r"$k_n = \kappa h / 2\pi$")
+    ax.set_ylabel(r"$|\hat W(k_n)|$")
+    ax.set_title("Fourier transforms of the kernels")
+    ax.legend(framealpha=0.9)
+    return _save(fig, path)

@@ -1,0 +1,179 @@
+"""Vorticity from the first-order corrected SPH gradient, ghosts included (SPEC §7).
+
+    A_i    = sum_j grad_i W_ij V_j (x) (r_j - r_i)       (= B_i^T of SPEC §7; A -> I in the bulk)
+    (grad f)_i = A_i^{-1} sum_j (f_j - f_i) grad_i W_ij V_j
+    omega_i    = (dv/dx)_i - (du/dy)_i
+
+The corrected estimate is exact for every linear field wherever A_i is invertible, truncated
+supports at the free surface included. `corrected=False` gives the plain SPH estimate (no A^-1)
+for comparison. Sums run over fluid and mirrored ghost particles (free-slip velocities, SPEC §6).
+
+Noise figure of merit (`vorticity_noise`): the potential wave has no vorticity outside the
+viscous surface layer of thickness delta = sqrt(2 nu/omega) (SPEC §3.3), so
+
+    N_omega = rms(omega over particles deeper than max(2h, 5 delta)) / (k u_rms),
+    u_rms = sqrt(2 E_m(t) / M)
+
+compares the spurious bulk vorticity with the wave's own velocity-gradient scale (the potential
+wave's strain rate has rms sqrt(2) k u_rms). A clean field has N_omega << 1.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..kernels import Kernel
+from .geometry import depth_below_surface
+from .pairs import pair_chunks
+
+DET_MIN = 1e-6   # A_i with det below this (a nearly isolated particle) falls back to the plain gradient
+
+
+def velocity_gradients(x, y, u, v, vol, n_targets: int, h: float, kernel: str,
+                       corrected: bool = True) -> dict:
+    """Gradients du/dx, du/dy, dv/dx, dv/dy and vorticity at the first n_targets points (SPEC §7).
+
+    All points (targets and extra sources such as ghosts) enter the sums with volumes `vol`.
+    Returns a dict of arrays (length n_targets): dudx, dudy, dvdx, dvdy, omega, detA, and the
+    number of targets whose correction matrix was singular (`n_singular`, plain gradient used).
+    """
+    x, y, u, v, vol = (np.asarray(a, dtype=np.float64) for a in (x, y, u, v, vol))
+    ker = Kernel(kernel)
+    s_h4 = ker.sigma / h ** 4
+    n = int(n_targets)
+    acc = {k: np.zeros(n) for k in ("axx", "axy", "ayy", "sux", "suy", "svx", "svy")}
+    targets = np.arange(n)
+    for start, m, i, j, rx, ry, r in pair_chunks(x, y, targets, 2.0 * h):
+        gi = start + i
+        gw = s_h4 * ker.grad_factor(r / h) * vol[j]       # grad_i W_ij V_j = gw * r_ij
+        gx, gy = gw * rx, gw * ry
+        du = u[j] - u[gi]
+        dv = v[j] - v[gi]
+        for key, w in (("axx", -gx * rx), ("axy", -gx * ry), ("ayy", -gy * ry),
+                       ("sux", du * gx), ("suy", du * gy), ("svx", dv * gx), ("svy", dv * gy)):
+            acc[key][start:start + m] += np.bincount(i, weights=w, minlength=m)[:m]
+    axx, axy, ayy = acc["axx"], acc["axy"], acc["ayy"]
+    det = axx * ayy - axy * axy
+    out = dict(detA=det)
+    if corrected:
+        ok = det > DET_MIN
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        # A is symmetric: A^-1 = [[ayy, -axy], [-axy, axx]] / det
+        def solve(sx, sy):
+            gx_ = np.where(ok, (ayy * sx - axy * sy) * inv, sx)
+            gy_ = np.where(ok, (-axy * sx + axx * sy) * inv, sy)
+            return gx_, gy_
+        out["dudx"], out["dudy"] = solve(acc["sux"], acc["suy"])
+        out["dvdx"], out["dvdy"] = solve(acc["svx"], acc["svy"])
+        out["n_singular"] = int((~ok).sum())
+    else:
+        out["dudx"], out["dudy"] = acc["sux"], acc["suy"]
+        out["dvdx"], out["dvdy"] = acc["svx"], acc["svy"]
+        out["n_singular"] = 0
+    out["omega"] = out["dvdx"] - out["dudy"]
+    return out
+
+
+def snapshot_gradients(snap: dict, case, corrected: bool = True) -> dict:
+    """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (SPEC §6, §7)."""
+    from ..solver.ghosts import with_ghosts
+
+    arr, n = with_ghosts(snap, case)
+    return velocity_gradients(arr["x"], arr["y"], arr["u"], arr["v"], arr["vol"], n, case.h,
+                              case.discretization.kernel, corrected=corrected)
+
+
+def surface_layer_thickness(case) -> float:
+    """Viscous (Stokes) surface-layer thickness delta = sqrt(2 nu / omega) (SPEC §3.3)."""
+    return math.sqrt(2.0 * case.nu / case.omega)
+
+
+def vorticity_noise(snap: dict, omega: np.ndarray, case, em: float) -> dict:
+    """Noise index N_omega = rms(omega below the surface layer) / (k u_rms), u_rms = sqrt(2E_m/M)
+    (module docstring), with the surface-layer vorticity for comparison; all in sqrt(H/g) units."""
+    p = case.physics
+    scale_t = math.sqrt(p.H / p.g)
+    depth = depth_below_surface(snap["x"], snap["y"], case.L, case.dx)
+    layer = max(2.0 * case.h, 5.0 * surface_layer_thickness(case))
+    bulk = depth > layer
+    top = depth < max(surface_layer_thickness(case), case.dx)
+    mass = float(np.sum(snap["m"]))
+    u_rms = math.sqrt(max(2.0 * em / mass, 0.0)) if mass > 0 else float("nan")
+    rms_bulk = float(np.sqrt(np.mean(omega[bulk] ** 2))) if bulk.any() else float("nan")
+    ref = case.k * u_rms
+    return dict(
+        noise_index=rms_bulk / ref if ref > 0 else float("nan"),
+        bulk_rms=rms_bulk * scale_t,
+        bulk_max=float(np.max(np.abs(omega[bulk]))) * scale_t if bulk.any() else float("nan"),
+        surface_rms=float(np.sqrt(np.mean(omega[top] ** 2))) * scale_t if top.any() else float("nan"),
+        surface_max=float(np.max(np.abs(omega[top]))) * scale_t if top.any() else float("nan"),
+        max_abs=float(np.max(np.abs(omega))) * scale_t,
+        layer_depth=layer, n_bulk=int(bulk.sum()), u_rms=u_rms,
+    )
+
+
+def strain_dissipation(grads: dict, m: np.ndarray, rho: np.ndarray, nu: float) -> float:
+    """Physical dissipation -2 mu int D:D dV = -2 nu sum_i m_i D:D_i (SPEC part 0), in W/m."""
+    dudx, dudy, dvdx, dvdy = (grads[k] for k in ("dudx", "dudy", "dvdx", "dvdy"))
+    exy = 0.5 * (dudy + dvdx)
+    dd = dudx ** 2 + 2.0 * exy ** 2 + dvdy ** 2
+    return float(-2.0 * nu * np.sum(m * dd))
+
+
+def analyze_vorticity(run, index: int, corrected: bool = True) -> dict:
+    """Vorticity of snapshot `index` with noise figures and the dissipation cross-check."""
+    case = run.case
+    snap = run.snapshot(index)
+    grads = snapshot_gradients(snap, case, corrected=corrected)
+    e = run.energy
+    t = snap["t"]
+    em = float(np.interp(t, e["t"], e["Em"])) if len(e.get("t", [])) else float("nan")
+    noise = vorticity_noise(snap, grads["omega"], case, em)
+    out = dict(index=index, t=t, periods=t / case.period, step=snap["step"],
+               omega=grads["omega"], snapshot=snap, n_singular=grads["n_singular"], **noise)
+    if case.nu > 0 and "Pnu" in e and len(e["t"]):
+        p_d = strain_dissipation(grads, snap["m"], snap["rho"], case.nu)
+        p_nu = float(np.interp(t, e["t"], e["Pnu"]))
+        out.update(P_strain=p_d, P_nu=p_nu, P_ratio=p_nu / p_d if p_d != 0 else float("nan"))
+    return out
+
+
+def store_vorticity(run, result: dict) -> str:
+    """Write omega (1/s) to run.h5 /analysis/vorticity/NNNNNN with t, step and noise attrs."""
+    import h5py
+
+    from ..runfile import snapshot_name
+
+    name = f"analysis/vorticity/{snapshot_name(result['index'])}"
+    with h5py.File(run.file, "a") as f:
+        if name in f:
+            del f[name]
+        d = f.create_dataset(name, data=np.asarray(result["omega"], dtype=np.float64))
+        d.attrs["t"] = result["t"]
+        d.attrs["step"] = result["step"]
+        d.attrs["method"] = "first-order corrected SPH gradient with ghosts (SPEC §7)"
+        for k in ("noise_index", "bulk_rms", "surface_max", "P_ratio"):
+            if k in result:
+                d.attrs[k] = result[k]
+    return name
+
+
+def stored_vorticity(run_file) -> dict[int, np.ndarray]:
+    """Vorticity arrays stored under /analysis/vorticity, by snapshot index ({} if none)."""
+    import h5py
+
+    out = {}
+    try:
+        with h5py.File(run_file, "r") as f:
+            g = f.get("analysis/vorticity")
+            if g is None:
+                return out
+            for name in g:
+                try:
+                    out[int(name)] = g[name][()]
+                except ValueError:
+                    continue
+    except OSError:
+        return out
+    return out

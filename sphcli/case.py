@@ -1,0 +1,455 @@
+"""Case schema (pydantic v2), YAML loading, dotted-key overrides and one-line errors.
+
+Every default of sphwave lives here, once (SPEC part 0). A case file may leave
+out any section or key; unknown keys, wrong types and out-of-range values end
+in a `CaseError` whose message is one line naming the key path, the offending
+value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from pathlib import Path
+from typing import Any, Iterable, Literal, Optional
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+KERNEL_NAMES = (
+    "wendland_c2",
+    "renormalized_gaussian",
+    "cubic_spline",
+    "quintic_spline",
+    "wendland_c4",
+    "wendland_c6",
+    "gaussian",
+)
+
+KernelName = Literal[
+    "wendland_c2",
+    "renormalized_gaussian",
+    "cubic_spline",
+    "quintic_spline",
+    "wendland_c4",
+    "wendland_c6",
+    "gaussian",
+]
+
+NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
+MAX_L_OVER_H = 1000.0  # longest tank allowed, in depths
+
+
+class CaseError(Exception):
+    """A user error in a case: the message is always a single printable line."""
+
+    def __init__(self, message: str):
+        super().__init__(_one_line(message))
+
+
+class _Invalid(ValueError):
+    """A cross-field check failure raised inside a model validator, carrying its key path."""
+
+    def __init__(self, path: str, value: Any, reason: str):
+        super().__init__(f"{path}: {_show(value)} is not allowed; {reason}")
+        self.path, self.value, self.reason = path, value, reason
+
+
+class _Model(BaseModel):
+    """Base for all case sections: strict types, no unknown keys, immutable."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+def _finite(default: float, **bounds: Any) -> Any:
+    """A finite float field with the given bounds."""
+    return Field(default, allow_inf_nan=False, **bounds)
+
+
+class Physics(_Model):
+    """Physical inputs of the standing wave (SI units)."""
+
+    Re: float = Field(500.0, gt=0)  # .inf = inviscid (nu = 0); NaN fails gt
+    epsilon: float = _finite(0.1, ge=0, lt=0.5)
+    H: float = _finite(1.0, gt=0)
+    L: Optional[float] = _finite(None, gt=0)
+    g: float = _finite(9.81, gt=0)
+    rho0: float = _finite(1000.0, gt=0)
+    c0_factor: float = _finite(10.0, gt=0)
+    eos: Literal["linear", "tait"] = "linear"
+    tait_gamma: float = _finite(7.0, gt=1)
+
+
+class Discretization(_Model):
+    """Kernel, lattice resolution and SPH terms."""
+
+    kernel: KernelName = "wendland_c2"
+    H_dx: int = Field(50, ge=8, le=2000)
+    dx_h: float = _finite(0.5, gt=0, le=1)
+    viscous_term: Literal["monaghan", "morris"] = "monaghan"
+    density_diffusion: float = _finite(0.0, ge=0, le=1)
+    ghost_hydrostatic: bool = True
+
+
+class TimeSettings(_Model):
+    """Run length and time-step safety factor."""
+
+    periods: float = _finite(3.0, gt=0, le=1000)
+    cfl: float = _finite(1.0, gt=0, le=4)
+
+
+class Output(_Model):
+    """What is written, and how often."""
+
+    energy_every: int = Field(10, ge=1, le=10**9)
+    snapshot_every: float = _finite(0.5, gt=0)
+    vtu: bool = False
+    checkpoint_every_steps: int = Field(2000, ge=1, le=10**12)
+    checkpoint_every_minutes: float = _finite(10.0, gt=0)
+
+
+class SolverSettings(_Model):
+    """Neighbour search and threading."""
+
+    neighbour_skin: float = _finite(0.1, ge=0, le=1)
+    threads: int = Field(0, ge=0, le=4096)
+
+
+class Case(_Model):
+    """A validated standing-wave case with derived quantities as read-only properties."""
+
+    name: str = Field("standing_wave", pattern=NAME_PATTERN, max_length=100)
+    physics: Physics = Field(default_factory=Physics)
+    discretization: Discretization = Field(default_factory=Discretization)
+    time: TimeSettings = Field(default_factory=TimeSettings)
+    output: Output = Field(default_factory=Output)
+    solver: SolverSettings = Field(default_factory=SolverSettings)
+
+    @model_validator(mode="after")
+    def _check_geometry(self) -> "Case":
+        """Check that the tank holds a whole number of lattice cells and derived values are finite."""
+        p, L = self.physics, self.L
+        if not math.isfinite(L) or L > MAX_L_OVER_H * p.H:
+            raise _Invalid("physics.L", L, f"must be at most {MAX_L_OVER_H:g}*H")
+        cells = L / self.dx
+        if round(cells) < 1 or abs(cells - round(cells)) > 1e-9 * max(1.0, cells):
+            raise _Invalid(
+                "physics.L", L,
+                f"L/dx = {cells:.12g} must be a whole number >= 1 (dx = H/H_dx = {self.dx:.12g})",
+            )
+        for what in ("c0", "omega", "period", "t_end", "nu"):
+            value = getattr(self, what)
+            if not math.isfinite(value) or value < 0 or (value == 0 and what != "nu"):
+                raise _Invalid("physics", value, f"derived {what} must be finite and positive; check H, L, g, Re")
+        return self
+
+    @property
+    def L(self) -> float:
+        """Tank length; defaults to one wavelength, 2*H."""
+        return self.physics.L if self.physics.L is not None else 2.0 * self.physics.H
+
+    @property
+    def dx(self) -> float:
+        """Lattice spacing dx = H / H_dx."""
+        return self.physics.H / self.discretization.H_dx
+
+    @property
+    def h(self) -> float:
+        """Smoothing length h = dx / (dx/h)."""
+        return self.dx / self.discretization.dx_h
+
+    @property
+    def nx(self) -> int:
+        """Fluid particles along the tank, round(L/dx)."""
+        return round(self.L / self.dx)
+
+    @property
+    def ny(self) -> int:
+        """Fluid particles over the depth, H_dx."""
+        return self.discretization.H_dx
+
+    @property
+    def n_fluid(self) -> int:
+        """Number of fluid particles nx*ny."""
+        return self.nx * self.ny
+
+    @property
+    def nu(self) -> float:
+        """Kinematic viscosity nu = H sqrt(gH) / Re (SPEC §1); 0 when Re is infinite."""
+        p = self.physics
+        return 0.0 if math.isinf(p.Re) else p.H * math.sqrt(p.g * p.H) / p.Re
+
+    @property
+    def c0(self) -> float:
+        """Sound speed c0 = c0_factor sqrt(gH) (SPEC part 0)."""
+        p = self.physics
+        return p.c0_factor * math.sqrt(p.g * p.H)
+
+    @property
+    def k(self) -> float:
+        """Wave number k = 2 pi / L."""
+        return 2.0 * math.pi / self.L
+
+    @property
+    def omega(self) -> float:
+        """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (SPEC §1)."""
+        p = self.physics
+        return math.sqrt(p.g * self.k * math.tanh(self.k * p.H))
+
+    @property
+    def period(self) -> float:
+        """Wave period T = 2 pi / omega."""
+        return 2.0 * math.pi / self.omega
+
+    @property
+    def t_end(self) -> float:
+        """End time, periods * T."""
+        return self.time.periods * self.period
+
+
+SECTIONS: dict[str, type[_Model]] = {
+    "physics": Physics,
+    "discretization": Discretization,
+    "time": TimeSettings,
+    "output": Output,
+    "solver": SolverSettings,
+}
+TOP_KEYS = ("name", *SECTIONS)
+
+
+# ---------------------------------------------------------------- formatting
+
+
+def _one_line(text: str) -> str:
+    """Escape every non-printable character (newlines included) so the text is one line."""
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii")
+                   for ch in text)
+
+
+def _show(value: Any, limit: int = 60) -> str:
+    """A short, safe rendering of a user value (YAML spelling for bool/null/inf)."""
+    if value is None or isinstance(value, bool):
+        return {None: "null", True: "true", False: "false"}[value]
+    if isinstance(value, float) and math.isinf(value):
+        return ".inf" if value > 0 else "-.inf"
+    if isinstance(value, float) and math.isnan(value):
+        return ".nan"
+    if isinstance(value, int) and value.bit_length() > 100:
+        return "a huge integer"
+    try:
+        text = repr(value)
+    except Exception:  # deep nesting, huge ints inside containers, odd objects
+        return f"a {type(value).__name__}"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _show_key(key: Any) -> str:
+    """A key as it appears in a dotted path: bare when simple, repr otherwise."""
+    if isinstance(key, str) and key and all(ch.isalnum() or ch in "_-" for ch in key) and key.isascii():
+        return key
+    return _show(key, limit=40)
+
+
+def _path(keys: Iterable[Any]) -> str:
+    """Join keys into a dotted path."""
+    return ".".join(_show_key(k) for k in keys) or "case"
+
+
+def _num(x: Any) -> str:
+    """A bound in compact form (0.0 -> 0)."""
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def format_allowed(choices: Iterable[str]) -> str:
+    """'choose one of a, b, c' for a list of names."""
+    return "choose one of " + ", ".join(choices)
+
+
+def _unknown_key(section: Optional[str], key: Any) -> CaseError:
+    """An 'unknown key' error with a close-match suggestion where there is one."""
+    valid = list(TOP_KEYS if section is None else SECTIONS[section].model_fields)
+    path = _path([key] if section is None else [section, key])
+    if not isinstance(key, str):
+        return CaseError(f"{path}: key {_show(key)} is not allowed; keys must be strings ({', '.join(valid)})")
+    lower = {v.lower(): v for v in valid}
+    match = [lower[key.lower()]] if key.lower() in lower else difflib.get_close_matches(key, valid, n=1)
+    if not match and section is None:  # a section key written at top level
+        inner = [f"{s}.{k}" for s, m in SECTIONS.items() for k in m.model_fields if k.lower() == key.lower()]
+        match = inner[:1]
+    if match:
+        return CaseError(f"{path}: unknown key; did you mean '{match[0]}'?")
+    return CaseError(f"{path}: unknown key; allowed keys: {', '.join(valid)}")
+
+
+_REASONS = {
+    "float_type": "must be a number",
+    "int_type": "must be an integer",
+    "bool_type": "must be true or false",
+    "string_type": "must be a string",
+    "finite_number": "must be a finite number",
+    "string_pattern_mismatch": "must use only letters, digits, '_', '.', '-' and not start with '.' or '-'",
+    "string_too_long": "must be at most 100 characters",
+    "model_type": "must be a mapping",
+    "dict_type": "must be a mapping",
+}
+_BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+_NOUNS = {"kernel": "a kernel", "eos": "an equation of state", "viscous_term": "a viscous term"}
+
+
+def _from_validation_error(exc: ValidationError) -> CaseError:
+    """The first pydantic error as a one-line CaseError naming its full key path."""
+    err = exc.errors()[0]
+    loc, kind, value, ctx = err["loc"], err["type"], err.get("input"), err.get("ctx") or {}
+    if isinstance(ctx.get("error"), _Invalid):
+        return CaseError(str(ctx["error"]))
+    if kind == "extra_forbidden" and len(loc) in (1, 2) and (len(loc) == 1 or loc[0] in SECTIONS):
+        return _unknown_key(loc[0] if len(loc) == 2 else None, loc[-1])
+    path = _path(loc)
+    field = loc[-1] if loc else None
+    if kind in _BOUNDS:
+        bound = next(iter(ctx.values()))
+        reason = f"must be {_BOUNDS[kind]} {_num(bound)}"
+    elif kind == "literal_error":
+        model = SECTIONS.get(loc[0]) if len(loc) == 2 else None
+        names = model.model_fields[field].annotation.__args__ if model and field in model.model_fields else ()
+        if field in _NOUNS and isinstance(value, str):
+            return CaseError(f"{path}: {_show(value)} is not {_NOUNS[field]}; {format_allowed(names)}")
+        reason = format_allowed(names) if names else err["msg"]
+    elif kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        reason = "must be a number of ordinary size (below 1.8e308)"
+    elif kind in ("float_type", "int_type") and isinstance(value, bool):
+        reason = _REASONS[kind] + ", not a boolean"
+    else:
+        reason = _REASONS.get(kind, err["msg"])
+    return CaseError(f"{path}: {_show(value)} is not allowed; {reason}")
+
+
+# ---------------------------------------------------------------- building
+
+
+def set_key(d: dict, dotted_key: str, value: Any) -> None:
+    """Set d[section][key] = value in place for a dotted key such as 'physics.Re'; unknown keys raise CaseError."""
+    parts = dotted_key.split(".") if isinstance(dotted_key, str) else [dotted_key]
+    top = parts[0]
+    if top not in TOP_KEYS:
+        raise _unknown_key(None, top)
+    if len(parts) == 1:
+        d[top] = value
+        return
+    if top not in SECTIONS or len(parts) > 2:
+        raise CaseError(f"{_path(parts)}: unknown key; keys are 'name' or 'section.key' (e.g. physics.Re)")
+    if parts[1] not in SECTIONS[top].model_fields:
+        raise _unknown_key(top, parts[1])
+    section = d.get(top)
+    if section is None:
+        section = d[top] = {}
+    elif not isinstance(section, dict):
+        raise CaseError(f"{top}: {_show(section)} is not allowed; must be a mapping")
+    section[parts[1]] = value
+
+
+def _parse_override(text: Any) -> tuple[str, Any]:
+    """Split 'section.key=value' and parse the value as YAML."""
+    if not isinstance(text, str) or "=" not in text:
+        raise CaseError(f"override {_show(text)} is not allowed; write key=value, e.g. physics.Re=1000")
+    key, raw = text.split("=", 1)
+    key = key.strip()
+    try:
+        value = yaml.safe_load(raw)
+    except Exception as exc:
+        raise CaseError(f"override {_show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
+    return key, value
+
+
+def _check_structure(d: Any) -> dict:
+    """Check top level and sections are mappings with known keys; return a shallow copy (null sections dropped)."""
+    if d is None:
+        return {}
+    if not isinstance(d, dict):
+        raise CaseError(f"case: {_show(d)} is not allowed; the top level must be a mapping of sections")
+    out = {}
+    for key, section in d.items():
+        if key not in TOP_KEYS:
+            raise _unknown_key(None, key)
+        if key in SECTIONS:
+            if section is None:
+                continue
+            if not isinstance(section, dict):
+                raise CaseError(f"{key}: {_show(section)} is not allowed; must be a mapping")
+            for inner in section:
+                if inner not in SECTIONS[key].model_fields:
+                    raise _unknown_key(key, inner)
+            section = dict(section)
+        out[key] = section
+    return out
+
+
+def case_from_dict(d: Any, overrides: Iterable[str] = ()) -> Case:
+    """Validate a plain dict (as read from YAML) into a Case, after applying 'key=value' overrides."""
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    try:
+        data = _check_structure(d)
+        for text in overrides:
+            key, value = _parse_override(text)
+            set_key(data, key, value)
+        data = _check_structure(data)
+        return Case.model_validate(data)
+    except CaseError:
+        raise
+    except ValidationError as exc:
+        raise _from_validation_error(exc) from None
+    except RecursionError:
+        raise CaseError("case: nested too deeply") from None
+
+
+def _yaml_problem(exc: BaseException) -> str:
+    """The short problem text of a YAML (or other parse) exception."""
+    if isinstance(exc, yaml.reader.ReaderError):
+        return f"unacceptable character #x{exc.character:04x} at offset {exc.position}"
+    problem = getattr(exc, "problem", None) or str(exc) or type(exc).__name__
+    if "integer string conversion" in str(problem):
+        return "integer literal too long"
+    return _one_line(str(problem))[:120]
+
+
+def _parse_yaml(text: str, where: str) -> Any:
+    """yaml.safe_load with every failure turned into a one-line CaseError."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise CaseError(f"{where}: {at}malformed YAML ({_yaml_problem(exc)})") from None
+    except RecursionError:
+        raise CaseError(f"{where}: malformed YAML (nested too deeply)") from None
+    except Exception as exc:  # ReaderError (control characters), int() limits on huge literals, ...
+        raise CaseError(f"{where}: malformed YAML ({_yaml_problem(exc)})") from None
+
+
+def case_from_yaml_text(text: str, where: str = "<case>", overrides: Iterable[str] = ()) -> Case:
+    """Parse YAML text into a validated Case."""
+    return case_from_dict(_parse_yaml(text, where), overrides)
+
+
+def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
+    """Read a YAML case file, apply 'key=value' overrides and validate."""
+    where = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise CaseError(f"{where}: no such file") from None
+    except IsADirectoryError:
+        raise CaseError(f"{where}: is a directory, not a case file") from None
+    except (OSError, ValueError) as exc:
+        raise CaseError(f"{where}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseError(f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})") from None
+    return case_from_yaml_text(text, where, overrides)
+
+
+def case_to_yaml(case: Case) -> str:
+    """The case as YAML text (Re = inf is written as .inf); case_from_yaml_text reads it back equal."""
+    return yaml.safe_dump(case.model_dump(), sort_keys=False, allow_unicode=True)

@@ -1,0 +1,225 @@
+"""The `sphwave` command line (typer): thin parsing and printing around the library."""
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
+console = Console()
+err_console = Console(stderr=True)
+
+
+@app.callback()
+def _root():
+    """sphwave: run cases and sweeps, analyse run files, export for ParaView."""
+
+
+def fail(message: str, code: int = 2):
+    """Print one line `error: ...` to stderr and exit with `code`."""
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+class StopRequest:
+    """SIGINT/SIGTERM set a flag; the run loop checkpoints and stops at the end of the step."""
+
+    def __init__(self):
+        self.signal = None
+        self._old = {}
+
+    def __enter__(self):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            self._old[s] = signal.signal(s, self._handle)
+        return self
+
+    def _handle(self, signum, _frame):
+        if self.signal is not None:  # second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self.signal = signum
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+    def __exit__(self, *exc):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        return False
+
+
+def _progress_bar(case):
+    from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
+                               TimeRemainingColumn)
+
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                    TextColumn("t = {task.completed:.3f}/{task.total:.3g} T"),
+                    TextColumn("step {task.fields[step]}"),
+                    TextColumn("{task.fields[rate]}"),
+                    TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                    console=console, transient=False)
+
+
+def _print_summary(case, summary):
+    from rich.table import Table
+
+    from . import theory
+
+    p = case.physics
+    t = summary.t_end
+    light = float(theory.lighthill_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L))
+    exact = float(theory.exact_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L)) \
+        if p.epsilon > 0 else float("nan")
+    tab = Table(title=f"{case.name}: finished", show_header=False)
+    tab.add_row("particles", f"{summary.n_fluid}")
+    tab.add_row("steps", f"{summary.steps}" + (f" (resumed at {summary.resumed_from_step})"
+                                                if summary.resumed_from_step else ""))
+    tab.add_row("wall time", f"{summary.wall_time:.1f} s")
+    tab.add_row("throughput", f"{summary.particle_steps_per_s:.3g} particle-steps/s, "
+                              f"{summary.evaluations_per_s:.3g} particle-evaluations/s, "
+                              f"{summary.pairs_per_s:.3g} pairs/s")
+    tab.add_row(f"E_k/E_k(0) at t = {t / case.period:.3g} T",
+                f"SPH {summary.ek_ratio:.4f} | Lighthill {light:.4f} | exact linear {exact:.4f}")
+    tab.add_row("run file", str(Path(summary.run_dir) / "run.h5"))
+    console.print(tab)
+
+
+def _set_threads(threads: int):
+    if threads and threads > 0:
+        import numba
+
+        try:
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        except ValueError as exc:
+            fail(f"--threads {threads}: {exc}")
+
+
+@app.command()
+def run(
+    case_file: Path = typer.Argument(..., help="case YAML file"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o",
+                                       help="run directory (default: runs/<case name>)"),
+    set_: List[str] = typer.Option([], "--set", help="override a case key, e.g. physics.Re=1000"),
+    resume: bool = typer.Option(False, "--resume", help="continue from the run's checkpoint"),
+    overwrite: bool = typer.Option(False, "--overwrite", help="replace a run already in --out"),
+    threads: int = typer.Option(0, "--threads", "-t", help="numba threads (0: all cores)"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+):
+    """Run one case and write DIR/run.h5 (energies, snapshots, checkpoint)."""
+    from .case import CaseError, case_to_yaml, load_case
+    from .runfile import RunFileError
+    from .solver.driver import RunDirectoryError, RunInterrupted, run_case
+    from .solver.simulation import UnstableRun
+
+    try:
+        case = load_case(case_file, set_)
+    except CaseError as exc:
+        fail(str(exc))
+    run_dir = out if out is not None else Path("runs") / case.name
+    _set_threads(threads or case.solver.threads)
+    warn = _preflight_warnings(case)
+    for w in warn:
+        err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
+
+    vtu = None
+    if case.output.vtu:
+        from .export import export_snapshot_vtu as vtu
+
+    with StopRequest() as stop:
+        last = [0.0]
+        bar = None if quiet else _progress_bar(case)
+        task = None
+
+        def progress(sim, t_end):
+            now = time.perf_counter()
+            if bar is None or now - last[0] < 0.2:
+                return
+            if not last[0]:
+                bar.start()
+            last[0] = now
+            rate = sim.n * (sim.step - progress.step0) / max(now - progress.t0, 1e-9)
+            bar.update(task, completed=sim.t / case.period, step=sim.step,
+                       rate=f"{rate:.3g} particle-steps/s")
+
+        progress.t0, progress.step0 = time.perf_counter(), 0
+        try:
+            if bar is not None:
+                task = bar.add_task(case.name, total=case.time.periods, step=0, rate="compiling")
+            summary = run_case(case, run_dir, resume=resume, overwrite=overwrite,
+                               progress=progress, should_stop=stop,
+                               case_yaml=case_to_yaml(case), vtu_export=vtu)
+            if bar is not None:
+                bar.update(task, completed=case.time.periods, step=summary.steps,
+                           rate=f"{summary.particle_steps_per_s:.3g} particle-steps/s")
+        except RunInterrupted as exc:
+            if bar is not None:
+                bar.stop()
+            again = " ".join(["sphwave", "run", str(case_file), "--out", str(run_dir)]
+                             + [f"--set {s}" for s in set_] + ["--resume"])
+            fail(f"{exc}; checkpoint written to {run_dir}/checkpoint.h5; resume with: {again}",
+                 code=130)
+        except UnstableRun as exc:
+            if bar is not None:
+                bar.stop()
+            fail(f"{exc}; last good state in {run_dir}/snapshots/999999.h5", code=3)
+        except (RunDirectoryError, RunFileError) as exc:
+            if bar is not None:
+                bar.stop()
+            fail(str(exc))
+        except OSError as exc:
+            if bar is not None:
+                bar.stop()
+            fail(f"{run_dir}: cannot write ({exc.strerror or exc}); the previous state is intact")
+        finally:
+            if bar is not None:
+                bar.stop()
+    _print_summary(case, summary)
+
+
+def _preflight_warnings(case) -> list[str]:
+    """Warn before starting when the step is absurdly small or the memory too large."""
+    from .solver.constants import constants_from_case, time_step
+
+    out = []
+    c = constants_from_case(case)
+    dt = time_step(c, case.time.cfl, 0.1 * (case.physics.g * case.physics.H) ** 0.5)
+    steps = case.t_end / dt
+    if steps > 5e6:
+        out.append(f"about {steps:.2g} time steps (dt = {dt:.3g} s); this run will take very long")
+    r = (2.0 * c.h + c.skin) / c.dx
+    mem = case.n_fluid * (4 * 3.14159 * r * r * 1.3 + 400)
+    try:
+        import os
+
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        if mem > 0.8 * total:
+            out.append(f"needs about {mem / 2**30:.1f} GiB of memory; this machine has "
+                       f"{total / 2**30:.1f} GiB")
+    except (ValueError, OSError, AttributeError):
+        pass
+    return out
+
+
+def _register_optional():
+    for module in ("cli_analysis", "cli_sweep"):
+        try:
+            mod = __import__(f"sphcli.{module}", fromlist=["register"])
+        except ImportError:
+            continue
+        mod.register(app)
+
+
+_register_optional()
+
+
+def main():  # pragma: no cover
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

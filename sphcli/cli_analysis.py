@@ -1,0 +1,472 @@
+"""CLI commands for post-processing: `sphwave analyze energy|vorticity|rdf`, `sphwave kernels`,
+`sphwave export`. Thin: parse, call sphcli.analysis / sphcli.export, print with rich.
+
+`sphcli.cli` calls `register(app)`. Errors the user can cause print one line `error: ...` to
+stderr and exit with status 2; matplotlib is imported only by the commands that plot.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+console = Console()
+err_console = Console(stderr=True)
+
+FIG_FORMATS = ("png", "pdf", "svg")
+
+
+def _fail(message: str, code: int = 2):
+    """One line `error: ...` on stderr, then exit `code`."""
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _user_errors():
+    """Exception types that are the user's doing (bad path, not a run file, bad snapshot...)."""
+    from .analysis import AnalysisError
+    from .runfile import RunFileError
+
+    return (RunFileError, AnalysisError)
+
+
+def _open(path: Path):
+    from .runfile import open_run
+
+    try:
+        run = open_run(path)
+        run.case  # validate the embedded case now
+        return run
+    except _user_errors() as exc:
+        _fail(str(exc))
+
+
+def _check_format(fmt: str) -> str:
+    fmt = fmt.lower().lstrip(".")
+    if fmt not in FIG_FORMATS:
+        _fail(f"--format {fmt}: choose one of {', '.join(FIG_FORMATS)}")
+    return fmt
+
+
+def _out_dir(out: Optional[Path], default: Path) -> Path:
+    d = Path(out) if out is not None else Path(default)
+    if d.exists() and not d.is_dir():
+        _fail(f"--out {d}: exists and is not a directory")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _fail(f"--out {d}: cannot create ({exc.strerror or exc})")
+    return d
+
+
+def _select_snapshots(run, at: List[str]) -> list[int]:
+    """Snapshot indices for --at values: periods (e.g. 1, 2.5), 'last' or 'all'; default last."""
+    idx = run.snapshot_index()
+    if not idx:
+        _fail(f"{run.file}: holds no readable snapshots")
+    if not at:
+        return [idx[-1][0]]
+    out: list[int] = []
+    for item in at:
+        for tok in str(item).replace(",", " ").split():
+            if tok == "all":
+                out.extend(i for i, _, _ in idx)
+            elif tok == "last":
+                out.append(idx[-1][0])
+            else:
+                try:
+                    periods = float(tok)
+                except ValueError:
+                    _fail(f"--at {tok}: not a number of periods (or 'last', 'all')")
+                if not math.isfinite(periods):
+                    _fail(f"--at {tok}: not a finite number of periods")
+                try:
+                    out.append(run.snapshot_at(periods))
+                except _user_errors() as exc:
+                    _fail(str(exc))
+    seen, uniq = set(), []
+    for i in out:
+        if i not in seen:
+            seen.add(i)
+            uniq.append(i)
+    return uniq
+
+
+def _clean(o):
+    """JSON-safe copy: numpy scalars to Python, non-finite floats to null, arrays to lists."""
+    import numpy as np
+
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _clean(o.tolist())
+    if isinstance(o, (np.floating, float)):
+        f = float(o)
+        return f if math.isfinite(f) else None
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    return o
+
+
+def _print_json(obj):
+    typer.echo(json.dumps(_clean(obj), indent=2))
+
+
+def _f(x, fmt="{:.4f}"):
+    try:
+        return fmt.format(x) if x is not None and math.isfinite(x) else "-"
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def _pct(x, digits=3):
+    return _f(None if x is None else 100.0 * x, "{:+.%df} %%" % digits)
+
+
+def _print_figures(paths):
+    for p in paths:
+        console.print(f"figure: {p}", highlight=False, soft_wrap=True)
+
+
+def _short(run) -> str:
+    return run.dir.name or str(run.dir)
+
+
+# ---------------------------------------------------------------------------------------------
+def energy(
+    runs: List[Path] = typer.Argument(..., help="run directories (or their run.h5)"),
+    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+    log: bool = typer.Option(False, "--log", help="log scale for E_k/E_k(0)"),
+    skip: float = typer.Option(1.0, "--skip", help="periods skipped before the E_m fit"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o",
+                                       help="figure directory (default: the first run's)"),
+    fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
+    no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
+):
+    """Decay rate (both SPEC §9 fits) against Lighthill and the exact linear solution, and the
+    energy budget E_m - E_m(0) = W_nu + numerical; figure of E_k/E_k(0)."""
+    from .analysis.energy import analyze_energy, energy_budget
+
+    fmt = _check_format(fmt)
+    if not (skip >= 0 and math.isfinite(skip)):
+        _fail(f"--skip {skip}: must be a finite number of periods >= 0")
+    opened = [_open(p) for p in runs]
+    results = []
+    for run in opened:
+        try:
+            results.append(analyze_energy(run, skip_periods=skip))
+        except _user_errors() as exc:
+            _fail(str(exc))
+    figures = []
+    if not no_plot:
+        from .analysis.plots import plot_energy_budget, plot_energy_decay
+
+        d = _out_dir(out, opened[0].dir)
+        suffix = "_log" if log else ""
+        maxima = [(r["ek_maxima"]["times"], r["ek_maxima"]["values"]) for r in results]
+        try:
+            figures.append(plot_energy_decay(opened, d / f"energy_decay{suffix}.{fmt}", log=log,
+                                             maxima=maxima))
+            figures.append(plot_energy_budget(opened, [energy_budget(r.energy) for r in opened],
+                                              d / f"energy_budget.{fmt}"))
+        except OSError as exc:
+            _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+    if json_out:
+        _print_json(dict(runs=results, figures=[str(p) for p in figures]))
+        return
+    from rich import box
+    from rich.table import Table
+
+    from .kernels import KERNELS
+
+    tab = Table(title="Decay rate β (SPEC §9) against Lighthill and the exact linear solution",
+                title_style="bold", box=box.SIMPLE_HEAD)
+    for col in ("run", "case", "fit", "β/β_L", "β/β_ex", "Re_eff"):
+        tab.add_column(col, justify="left" if col in ("run", "case", "fit") else "right",
+                       no_wrap=col in ("case", "fit"))
+    for r in results:
+        case = (f"{KERNELS[r['kernel']].label} Re {_f(r['Re'], '{:g}')} H/dx {r['H_dx']} "
+                f"dx/h {r['dx_h']:.3g}, {r['periods']:.3g} T")
+        for key, what in (("ek_maxima", "E_k max"), ("em_ripple", "E_m fit")):
+            m = r[key]
+            first = key == "ek_maxima"
+            tab.add_row(Path(r["run"]).name if first else "",
+                        case if first else "", what, _f(m["beta_over_lighthill"]),
+                        _f(m["beta_over_exact"]), _f(m["Re_eff"], "{:.1f}"))
+    console.print(tab)
+    console.print(f"E_k max: ln E_k at its maxima t ≈ nT/2; E_m fit: ln E_m on t > {skip:g} T "
+                  "with the ripple model ln E_m = c - β(t + sin 2ωt / 2ω); β_ex: exact "
+                  "linear (SPEC §3.3); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False, soft_wrap=False)
+    notes = [f"{Path(r['run']).name}: {k}: {r[k]['note']}" for r in results
+             for k in ("ek_maxima", "em_ripple") if r[k]["note"]]
+    for n in notes:
+        console.print(f"[yellow]note:[/] {n}", highlight=False)
+    btab = Table(title="Energy budget at the last output, fractions of E_m(0) "
+                       "(SPEC part 0)", title_style="bold", box=box.SIMPLE_HEAD)
+    for col in ("run", "E_m - E_m(0)", "viscous work W_ν", "numerical (rest)",
+                "largest |rest|", "W_ν share"):
+        btab.add_column(col, justify="right" if col != "run" else "left")
+    for r in results:
+        b = r["budget"]
+        btab.add_row(Path(r["run"]).name, _pct(b["dEm_frac"]), _pct(b["Wnu_frac"]),
+                     _pct(b["numerical_frac"]), _pct(b["numerical_max_frac"]),
+                     _f(b["viscous_share"], "{:.4f}"))
+    console.print(btab)
+    _print_figures(figures)
+
+
+# ---------------------------------------------------------------------------------------------
+def vorticity(
+    run_path: Path = typer.Argument(..., metavar="RUN", help="run directory (or its run.h5)"),
+    at: List[str] = typer.Option([], "--at", help="snapshot time(s) in periods, e.g. "
+                                 "--at 1 --at 3 or --at 1,3; 'last' or 'all' (default last)"),
+    uncorrected: bool = typer.Option(False, "--uncorrected",
+                                     help="plain SPH gradient (no first-order correction)"),
+    vmax: Optional[float] = typer.Option(None, "--vmax", help="colour-scale limit of "
+                                         "omega sqrt(H/g) (default: 99.5th percentile of |omega|)"),
+    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="figure directory (default: the run's)"),
+    fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
+    no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
+):
+    """Vorticity from the first-order corrected gradient with ghosts (SPEC §7), stored in
+    /analysis/vorticity/NNNNNN of the run file; field figure and noise index per snapshot."""
+    from .analysis.vorticity import analyze_vorticity, store_vorticity
+
+    fmt = _check_format(fmt)
+    if vmax is not None and not (vmax > 0 and math.isfinite(vmax)):
+        _fail(f"--vmax {vmax}: must be a positive number")
+    run = _open(run_path)
+    indices = _select_snapshots(run, at)
+    d = None if no_plot else _out_dir(out, run.dir)
+    rows, figures = [], []
+    for i in indices:
+        try:
+            res = analyze_vorticity(run, i, corrected=not uncorrected)
+            stored = store_vorticity(run, res) if not uncorrected else None
+        except _user_errors() as exc:
+            _fail(str(exc))
+        except OSError as exc:
+            _fail(f"{run.file}: cannot store the vorticity ({exc.strerror or exc})")
+        if d is not None:
+            from .analysis.plots import plot_vorticity
+
+            tag = "_uncorrected" if uncorrected else ""
+            try:
+                figures.append(plot_vorticity(res["snapshot"], res["omega"], run.case,
+                                              d / f"vorticity{tag}_{i:06d}.{fmt}", vmax=vmax,
+                                              title_extra=" (uncorrected)" if uncorrected else ""))
+            except OSError as exc:
+                _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+        row = {k: v for k, v in res.items() if k not in ("omega", "snapshot")}
+        row["stored"] = stored
+        rows.append(row)
+    if json_out:
+        _print_json(dict(run=str(run.dir), snapshots=rows, figures=[str(p) for p in figures]))
+        return
+    from rich.table import Table
+
+    from rich import box
+
+    tab = Table(title=f"Vorticity, {_short(run)} ({'plain' if uncorrected else 'corrected'} "
+                      "gradient, ghosts included)", title_style="bold", box=box.SIMPLE_HEAD)
+    for col in ("t/T", "noise N_ω", "rms ω bulk", "max |ω| surface", "P_ν/P_D", "singular"):
+        tab.add_column(col, justify="right")
+    for r in rows:
+        tab.add_row(_f(r["periods"], "{:.3g}"), _f(r["noise_index"], "{:.3e}"),
+                    _f(r["bulk_rms"], "{:.3e}"), _f(r["surface_max"], "{:.3e}"),
+                    _f(r.get("P_ratio"), "{:.4f}"), str(r["n_singular"]))
+    console.print(tab)
+    console.print(f"ω in units of sqrt(g/H); bulk: deeper than {rows[0]['layer_depth']:.3g} H "
+                  "= max(2h, 5δ), δ = sqrt(2ν/ω) the viscous surface layer; N_ω = rms ω bulk / "
+                  "(k u_rms), u_rms = sqrt(2E_m/M): a clean field has N_ω ≪ 1; P_ν/P_D: "
+                  "viscous-term power over -2μ∫D:D dV from the corrected gradients",
+                  highlight=False)
+    stored = [r["stored"] for r in rows if r["stored"]]
+    if stored:
+        console.print(f"stored in {run.file}: " + ", ".join("/" + n for n in stored),
+                      highlight=False)
+    _print_figures(figures)
+
+
+# ---------------------------------------------------------------------------------------------
+def rdf(
+    run_path: Path = typer.Argument(..., metavar="RUN", help="run directory (or its run.h5)"),
+    at: List[str] = typer.Option([], "--at", help="snapshot time(s) in periods, 'last' or 'all' "
+                                 "(default last)"),
+    all_particles: bool = typer.Option(False, "--all", help="sample every fluid particle "
+                                       "(default: only those > 2h from walls and surface)"),
+    dq: float = typer.Option(0.01, "--dq", help="bin width in q = r/h"),
+    json_out: bool = typer.Option(False, "--json", help="print the results as JSON"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="figure directory (default: the run's)"),
+    fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
+    no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
+):
+    """Radial particle density function (SPEC §8) against the initial lattice, with the
+    clustering index (share of pairs closer than dx/2) per snapshot."""
+    from .analysis.rdf import analyze_rdf, lattice_reference, store_rdf
+
+    fmt = _check_format(fmt)
+    if not (0.0 < dq <= 0.5):
+        _fail(f"--dq {dq}: must be in (0, 0.5]")
+    run = _open(run_path)
+    indices = _select_snapshots(run, at)
+    d = None if no_plot else _out_dir(out, run.dir)
+    ref = lattice_reference(run.case, all_particles, dq=dq)
+    rows, figures = [], []
+    for i in indices:
+        try:
+            res = analyze_rdf(run, i, all_particles=all_particles, dq=dq)
+            store_rdf(run, res)
+        except _user_errors() as exc:
+            _fail(str(exc))
+        except OSError as exc:
+            _fail(f"{run.file}: cannot store the rdf ({exc.strerror or exc})")
+        if d is not None:
+            from .analysis.plots import plot_rdf
+
+            tag = "_all" if all_particles else ""
+            try:
+                figures.append(plot_rdf(res, ref, run.case, d / f"rdf{tag}_{i:06d}.{fmt}"))
+            except OSError as exc:
+                _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+        rows.append(res)
+    if json_out:
+        keep = ("index", "t", "periods", "step", "n_samples", "n_pairs", "clustering",
+                "inner_share", "all_particles", "dq", "q", "rho_r")
+        _print_json(dict(run=str(run.dir), lattice_clustering=ref["clustering"],
+                         snapshots=[{k: r[k] for k in keep} for r in rows],
+                         figures=[str(p) for p in figures]))
+        return
+    from rich.table import Table
+
+    from rich import box
+
+    tab = Table(title=f"Radial particle density, {_short(run)} "
+                      f"({'all particles' if all_particles else 'samples > 2h from walls and surface'})",
+                title_style="bold", box=box.SIMPLE_HEAD)
+    for col in ("t/T", "samples", "pairs/sample", "clustering", "peak ρ_r", "lattice peak"):
+        tab.add_column(col, justify="right")
+    for r in rows:
+        tab.add_row(_f(r["periods"], "{:.3g}"), str(r["n_samples"]),
+                    _f(r["n_pairs"] / max(r["n_samples"], 1), "{:.2f}"),
+                    _f(r["clustering"], "{:.3e}"), _f(float(r["rho_r"].max()), "{:.3g}"),
+                    _f(float(ref["rho_r"].max()), "{:.3g}"))
+    console.print(tab)
+    console.print("clustering = share of the pairs within 2h closer than dx/2 (0 for the initial "
+                  f"lattice); stored in {run.file}: /analysis/rdf", highlight=False)
+    _print_figures(figures)
+
+
+# ---------------------------------------------------------------------------------------------
+def kernels(
+    plot: bool = typer.Option(False, "--plot", help="figures of W, W'' (fig. 1) and the "
+                              "Fourier transforms (fig. 2)"),
+    kernel: List[str] = typer.Option([], "--kernel", "-k", help="kernels to plot "
+                                     "(default: wendland_c2 and renormalized_gaussian)"),
+    json_out: bool = typer.Option(False, "--json", help="print the table as JSON"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="figure directory (default: .)"),
+    fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
+):
+    """Properties of every kernel (SPEC §4): normalisation, W(0), W'' zero, second moment,
+    lattice neighbours, Fourier transform."""
+    from .analysis.kernelprops import kernel_table
+    from .kernels import KERNELS
+
+    fmt = _check_format(fmt)
+    names = kernel or ["wendland_c2", "renormalized_gaussian"]
+    for n in names:
+        if n not in KERNELS:
+            _fail(f"--kernel {n}: unknown kernel; choose one of {', '.join(KERNELS)}")
+    table = kernel_table()
+    figures = []
+    if plot:
+        from .analysis.plots import plot_kernels, plot_spectra
+
+        d = _out_dir(out, Path("."))
+        try:
+            figures.append(plot_kernels(names, d / f"kernels.{fmt}"))
+            cross = table["crossover_wc2_rgk"] if set(names) >= {"wendland_c2",
+                                                                 "renormalized_gaussian"} else None
+            figures.append(plot_spectra(names, d / f"kernel_spectra.{fmt}", crossover=cross))
+        except OSError as exc:
+            _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+    if json_out:
+        _print_json(dict(table, figures=[str(p) for p in figures]))
+        return
+    from rich.table import Table
+
+    from rich import box
+
+    tab = Table(title="Kernels in 2D, support 2h, W = σ/h² w(q) (SPEC §4)", title_style="bold",
+                box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
+    for col in ("kernel", "σ", "∫W dA", "W(0)h²", "W''=0 at", "∫q²W", "Ŵ(k_n=1)", "Ŵ<0 at"):
+        tab.add_column(col, justify="left" if col == "kernel" else "right")
+    for r in table["kernels"]:
+        tab.add_row(r["label"], f"{r['sigma']:.7f}", f"{r['normalisation']:.7f}",
+                    f"{r['W0']:.6f}", f"{r['d2w_zero']:.7f}", f"{r['second_moment']:.4f}",
+                    f"{r['spectrum_k1']:.2e}", _f(r["spectrum_sign_change"], "{:.3f}"))
+    console.print(tab)
+    r0 = table["kernels"][0]
+    console.print("kernels: " + ", ".join(f"{r['label']} = {r['name']}" for r in table["kernels"]),
+                  highlight=False)
+    console.print(f"W''=0 at: W'' < 0 below this q; ∫q²W: second moment in h²; Ŵ<0 at: first "
+                  f"k_n = κh/2π where the Fourier transform changes sign; |Ŵ_RGK| < Ŵ_WC2 for "
+                  f"k_n > {table['crossover_wc2_rgk']:.4f}", highlight=False)
+    console.print(f"lattice neighbours (0 < q < 2, every kernel): {r0['neighbours_0_5']} at "
+                  f"dx/h = 0.5 (h = 2dx), {r0['neighbours_0_222']} at dx/h = 0.222 (h = 4.5dx)",
+                  highlight=False)
+    _print_figures(figures)
+
+
+# ---------------------------------------------------------------------------------------------
+def export(
+    run_path: Path = typer.Argument(..., metavar="RUN", help="run directory (or its run.h5)"),
+    fmt: str = typer.Option("vtu", "--format", help="export format (vtu)"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="output directory "
+                                       "(default: RUN/vtu)"),
+    at: List[str] = typer.Option([], "--at", help="only these snapshot times in periods "
+                                 "(default: all)"),
+):
+    """One VTU per snapshot (points with x, y, u, v, rho, p, m and vorticity where computed)
+    and a .pvd collection with the time values, for ParaView."""
+    from .export import VTU_DIR, export_run
+
+    if fmt.lower() != "vtu":
+        _fail(f"--format {fmt}: choose vtu")
+    run = _open(run_path)
+    indices = _select_snapshots(run, at) if at else None
+    if indices is None and not run.snapshot_index():
+        _fail(f"{run.file}: holds no readable snapshots")
+    d = _out_dir(out, run.dir / VTU_DIR)
+    try:
+        res = export_run(run.dir, d, indices=indices)
+    except _user_errors() as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"{d}: cannot write ({exc.strerror or exc})")
+    console.print(f"wrote {len(res['files'])} VTU files "
+                  f"({len(res['with_vorticity'])} with vorticity) to {d}", highlight=False,
+                  soft_wrap=True)
+    console.print(f"collection: {res['pvd']}", highlight=False, soft_wrap=True)
+
+
+# ---------------------------------------------------------------------------------------------
+def register(app: typer.Typer) -> None:
+    """Add `analyze energy|vorticity|rdf`, `kernels` and `export` to the sphwave app."""
+    analyze = typer.Typer(no_args_is_help=True, add_completion=False,
+                          help="Analyse run files: energy decay and budget, vorticity, rdf.")
+    analyze.command("energy")(energy)
+    analyze.command("vorticity")(vorticity)
+    analyze.command("rdf")(rdf)
+    app.add_typer(analyze, name="analyze")
+    app.command("kernels")(kernels)
+    app.command("export")(export)
