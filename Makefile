@@ -1,0 +1,43 @@
+# sphwave: every target creates .venv on first use.
+PY      ?= python3
+VENV    ?= .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+CASE    ?= cases/standing_wave.yaml
+OUT     ?= runs/demo
+
+.PHONY: install test test-fast smoke demo bench bench-peers paper-small clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(BIN)/pytest -q
+
+test-fast: $(STAMP)
+	$(BIN)/pytest -q -m "not slow"
+
+smoke: $(STAMP)
+	$(BIN)/sphwave run cases/smoke.yaml --out runs/smoke --overwrite
+
+demo: $(STAMP)
+	$(BIN)/sphwave run $(CASE) --out $(OUT) --overwrite
+	$(BIN)/sphwave analyze energy $(OUT)
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/throughput.py
+
+bench-peers: $(STAMP)
+	$(BIN)/python benchmarks/peers.py
+
+paper-small: $(STAMP)
+	$(BIN)/sphwave sweep cases/paper_small.yaml --out runs/paper_small
+	$(BIN)/sphwave report runs/paper_small --out docs/results
+
+clean:
+	rm -rf runs .pytest_cache

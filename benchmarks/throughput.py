@@ -1,0 +1,75 @@
+"""Solver throughput: particle-evaluations/s, particle-steps/s and pair interactions/s.
+
+One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
+included) over one fluid particle; RK4 does four per step. Prints a Markdown table; each figure
+is the median of `--repeats` timings of `--steps` steps after a warm-up.
+
+    python benchmarks/throughput.py                      # H_dx 50 100 200, dx_h 0.5 0.222, 1 and 2 threads
+    python benchmarks/throughput.py --H-dx 100 --dx-h 0.5 --threads 2
+"""
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import numba
+
+from sphcli.case import load_case
+from sphcli.solver.simulation import Simulation
+
+
+def measure(H_dx: int, dx_h: float, threads: int, steps: int, repeats: int, kernel: str) -> dict:
+    numba.set_num_threads(threads)
+    case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
+                                                  f"discretization.dx_h={dx_h}",
+                                                  f"discretization.kernel={kernel}"])
+    sim = Simulation(case)
+    for _ in range(2):                       # warm-up (and JIT on first use)
+        sim.advance(sim.stable_dt())
+    rates, pair_rates = [], []
+    for _ in range(repeats):
+        ev0, t0 = sim.rhs_evaluations, time.perf_counter()
+        pairs = 0.0
+        for _ in range(steps):
+            sim.advance(sim.stable_dt())
+            pairs += 4.0 * sim.pairs
+        wall = time.perf_counter() - t0
+        rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
+        pair_rates.append(pairs / wall)
+    evals = statistics.median(rates)
+    steps_per_period = case.period / sim.stable_dt()
+    return dict(H_dx=H_dx, dx_h=dx_h, threads=threads, n=sim.n,
+                neighbours=sim.pairs / sim.n, evals=evals, steps=evals / 4.0,
+                pairs=statistics.median(pair_rates),
+                period_s=steps_per_period * 4.0 * sim.n / evals)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--H-dx", type=int, nargs="+", default=[50, 100, 200])
+    ap.add_argument("--dx-h", type=float, nargs="+", default=[0.5, 0.222])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--kernel", default="wendland_c2")
+    ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~2e6 particle-evaluations)")
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args()
+    print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
+          f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}")
+    print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
+          "particle-steps/s | pair interactions/s | one period (s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for dx_h in a.dx_h:
+        for H_dx in a.H_dx:
+            for th in a.threads:
+                n = 2 * H_dx * H_dx
+                steps = a.steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
+                r = measure(H_dx, dx_h, th, steps, a.repeats, a.kernel)
+                print(f"| {H_dx} | {dx_h} | {th} | {r['n']} | {r['neighbours']:.1f} | "
+                      f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
+                      f"{r['period_s']:.3g} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,37 @@
+"""Physics validation: short viscous runs against the exact linear solution (SPEC §3.3, §9)."""
+import numpy as np
+import pytest
+
+from sphcli import theory
+from sphcli.analysis.energy import fit_ek_maxima
+from sphcli.case import load_case
+from sphcli.runfile import open_run
+from sphcli.solver.driver import run_case
+
+
+def _viscous_run(tmp_path_factory, kernel, overrides):
+    case = load_case("cases/standing_wave.yaml", [f"discretization.kernel={kernel}"] + overrides)
+    out = tmp_path_factory.mktemp(kernel)
+    run_case(case, out)
+    return case, open_run(out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])
+def test_short_viscous_run_has_the_linear_period_and_decay_rate(tmp_path_factory, kernel):
+    """Re = 100, H_dx = 40, dx_h = 0.5, 2 periods (E_k every 2 steps).
+
+    Measured: period from the E_k maxima / (2 pi/omega) = 0.9967 (WC2), 1.0008 (RGK);
+    beta (E_k maxima fit) / beta_exact = 1.048 (WC2), 1.006 (RGK). Tolerances: 2 % on the
+    period (the issue's bound), 7 % on the decay rate.
+    """
+    case, run = _viscous_run(tmp_path_factory, kernel, [
+        "physics.Re=100", "discretization.H_dx=40", "time.periods=2", "output.energy_every=2"])
+    p, e = case.physics, run.energy
+    fit = fit_ek_maxima(e["t"], e["Ek"], case.period)
+    assert fit.n_points == 3
+    maxima = np.r_[0.0, fit.times]            # E_k maxima sit at t = n T/2
+    period = 2.0 * np.polyfit(np.arange(maxima.size), maxima, 1)[0]
+    assert period / case.period == pytest.approx(1.0, abs=0.02)
+    beta_exact = theory.exact_beta(p.Re, p.H, p.g, case.L)
+    assert fit.beta / beta_exact == pytest.approx(1.0, abs=0.07)
