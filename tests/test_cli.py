@@ -1,0 +1,90 @@
+"""End-to-end CLI contracts on a tiny lattice (the CI smoke run)."""
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from sphcli.cli import app
+from sphcli.case import case_from_yaml_text
+
+runner = CliRunner()
+
+
+def test_smoke_run_writes_the_documented_run_file(tmp_path):
+    out = tmp_path / "smoke"
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(out), "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert "E_k/E_k(0)" in res.output and "Lighthill" in res.output
+    with h5py.File(out / "run.h5", "r") as f:
+        case = case_from_yaml_text(f.attrs["case"])
+        assert case.name == "smoke" and f.attrs["status"] == "finished"
+        assert "sphwave_version" in f.attrs and "created" in f.attrs
+        e = f["energy"]
+        for k in ("t", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu"):
+            assert e[k].dtype == np.float64 and e[k].ndim == 1 and e[k].size == e["t"].size
+        np.testing.assert_allclose(e["Em"][()], e["Ek"][()] + e["Ep"][()] + e["Ec"][()])
+        assert np.all(np.diff(e["t"][()]) > 0) and np.all(e["Pnu"][()] <= 0)
+        snaps = sorted(f["snapshots"])
+        times = [f["snapshots"][s].attrs["t"] / case.period for s in snaps]
+        np.testing.assert_allclose(times, [0.0, 0.1, 0.2, 0.3], atol=1e-9)
+        s = f["snapshots"][snaps[-1]]
+        assert {"x", "y", "u", "v", "rho", "p", "m"} <= set(s) and s["x"].size == case.n_fluid
+        assert f["checkpoint"].attrs["step"] == s.attrs["step"]
+
+
+def test_existing_run_directory_is_refused_without_overwrite_or_resume(tmp_path):
+    out = tmp_path / "r"
+    assert runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(out), "-q"]).exit_code == 0
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(out), "-q"])
+    assert res.exit_code == 2 and "already holds a run" in res.output
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(out), "-q",
+                              "--set", "physics.Re=1000", "--resume"])
+    assert res.exit_code == 2 and "different case" in res.output
+
+
+@pytest.mark.parametrize("args, key", [
+    (["--set", "physics.Re=-5"], "physics.Re"),
+    (["--set", "discretization.H_dx=4"], "discretization.H_dx"),
+    (["--set", "discretization.kernel=wendlnd"], "discretization.kernel"),
+    (["--set", "physics.Rey=5"], "physics.Rey"),
+])
+def test_bad_case_values_exit_2_with_one_line_naming_the_key(tmp_path, args, key):
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(tmp_path / "x")] + args)
+    assert res.exit_code == 2
+    lines = [line for line in res.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:") and key in lines[0]
+
+
+def test_malformed_case_file_is_one_line_with_line_and_column(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("physics:\n  Re: 500\n  H: [1,\n")
+    res = subprocess.run([sys.executable, "-m", "sphcli.cli", "run", str(bad)],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "line" in res.stderr
+
+
+def test_sigint_writes_a_checkpoint_and_exits_130_with_the_resume_command(tmp_path):
+    out = tmp_path / "sig"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "sphcli.cli", "run", "cases/smoke.yaml",
+                             "--out", str(out), "--set", "time.periods=50", "-q"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    import time
+
+    deadline = time.time() + 120
+    while not (out / "checkpoint.h5").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(2)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "--resume" in err and "checkpoint" in err
+    with h5py.File(out / "run.h5", "r") as f:
+        assert f.attrs["status"] == "interrupted"
+        step = f["checkpoint"].attrs["step"]
+        assert step > 0 and f["energy"]["step"][-1] <= step
