@@ -1,0 +1,90 @@
+"""Faults: kill -9 and resume bit for bit, injected NaN, one-line errors for bad run files."""
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from sphcli.runfile import open_run
+
+OVERRIDES = ["--set", "discretization.H_dx=16", "--set", "time.periods=1.5",
+             "--set", "output.checkpoint_every_steps=13", "--set", "output.snapshot_every=0.25"]
+
+
+def _run(out, *extra, **kw):
+    return subprocess.Popen([sys.executable, "-m", "sphcli.cli", "run", "cases/smoke.yaml",
+                             "--out", str(out), "-q", *OVERRIDES, *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _final_state(out):
+    ck = open_run(out).checkpoint()["state"]
+    return ck
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ref")
+    p = _run(out)
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_kill_9_at_a_random_moment_then_resume_ends_bit_for_bit_as_uninterrupted(
+        tmp_path, reference, seed):
+    out = tmp_path / "killed"
+    p = _run(out)
+    deadline = time.time() + 300
+    while not (out / "checkpoint.h5").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(random.Random(seed).uniform(0.0, 2.5))
+    p.send_signal(signal.SIGKILL)
+    p.communicate(timeout=60)
+    run = open_run(out)                      # the killed run's file opens ...
+    assert run.attrs["status"] in ("running", "finished")
+    for index, _t, _s in run.snapshot_index():   # ... and every listed snapshot is complete
+        assert run.snapshot(index)["x"].size == run.case.n_fluid
+    r = _run(out, "--resume")
+    _, err = r.communicate(timeout=600)
+    assert r.returncode == 0, err
+    a, b = _final_state(reference), _final_state(out)
+    assert a["step"] == b["step"] and a["t"] == b["t"] and a["w_visc"] == b["w_visc"]
+    for k in ("x", "y", "u", "v", "rho"):
+        assert np.array_equal(a["arrays"][k], b["arrays"][k]), k
+    ea, eb = open_run(reference).energy, open_run(out).energy
+    for k in ("t", "Ek", "Em", "Wnu"):
+        assert np.array_equal(ea[k], eb[k]), k    # one continuous series, no duplicates
+    assert [s[:2] for s in open_run(reference).snapshot_index()] == \
+           [s[:2] for s in open_run(out).snapshot_index()]
+
+
+def test_injected_nan_stops_the_run_with_the_promised_message(tmp_path, monkeypatch):
+    from sphcli.case import load_case
+    from sphcli.solver import simulation
+    from sphcli.solver.driver import run_case
+
+    real_advance = simulation.Simulation.advance
+
+    def poisoned(self, dt):
+        real_advance(self, dt)
+        if self.step == 20:
+            self.U[5] = np.nan
+
+    monkeypatch.setattr(simulation.Simulation, "advance", poisoned)
+    case = load_case("cases/smoke.yaml")
+    with pytest.raises(simulation.UnstableRun) as exc:
+        run_case(case, tmp_path / "nan")
+    msg = str(exc.value)
+    assert "\n" not in msg and "step 20" in msg and "particle 5" in msg and "NaN" in msg
+    run = open_run(tmp_path / "nan")
+    assert run.attrs["status"] == "unstable"
+    last = run.snapshot(999999)
+    assert last["step"] == 19 and np.all(np.isfinite(last["u"]))
