@@ -113,6 +113,7 @@ class SolverSettings(_Model):
 
     neighbour_skin: float = _finite(0.1, ge=0, le=1)
     threads: int = Field(0, ge=0, le=4096)
+    pair_scheme: Literal["symmetric", "gather"] = "symmetric"
 
 
 class Case(_Model):

@@ -98,19 +98,24 @@ def test_still_water_stays_still_and_inside_the_tank(kernel):
     assert late < 8e-4
 
 
-def test_verlet_list_reuse_gives_the_trajectories_of_rebuilding_every_stage():
-    """Skin 0.1h (list reused over ~5 steps) vs skin 0 (rebuilt every stage): 100 RK4 steps agree
-    to round-off (measured max difference 2e-15 m in position)."""
-    a = Simulation(make_case(discretization__H_dx=16))
-    b = Simulation(make_case(discretization__H_dx=16, solver__neighbour_skin=0))
+@pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])
+def test_optimised_path_gives_the_trajectories_of_the_straightforward_one(kernel):
+    """Optimised (symmetric pair loop, Verlet list with skin 0.1h reused over ~5 steps) vs
+    straightforward (gather over all neighbours, list rebuilt at every stage): 100 RK4 steps
+    agree to round-off (measured max difference ~1e-15 m in position, 1e-13 in velocity)."""
+    fast = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel))
+    plain = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel,
+                                 solver__neighbour_skin=0, solver__pair_scheme="gather"))
     for _ in range(100):
-        dt = a.stable_dt()
-        a.advance(dt)
-        b.advance(dt)
-    assert b.rebuilds >= 400 and a.rebuilds < 60
-    n = a.n
-    for arr in ("X", "Y", "U", "V", "RHO"):
-        np.testing.assert_allclose(getattr(a, arr)[:n], getattr(b, arr)[:n], rtol=0, atol=1e-12)
+        dt = fast.stable_dt()
+        fast.advance(dt)
+        plain.advance(dt)
+    assert plain.rebuilds >= 400 and fast.rebuilds < 60
+    assert fast.pairs == plain.pairs
+    n = fast.n
+    for arr, tol in (("X", 1e-12), ("Y", 1e-12), ("U", 1e-11), ("V", 1e-11), ("RHO", 1e-9)):
+        np.testing.assert_allclose(getattr(fast, arr)[:n], getattr(plain, arr)[:n], rtol=0, atol=tol)
+    assert fast.w_visc == pytest.approx(plain.w_visc, rel=1e-10)
 
 
 def test_checkpoint_restore_continues_bit_for_bit():

@@ -25,9 +25,11 @@ def bin_particles(X, Y, n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
 
 @nb.njit(cache=True, parallel=True)
 def build_verlet_list(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius,
-                      nbr, nbr_count):
+                      nbr, nbr_count, half):
     """For each fluid particle i < n, every other particle within `radius`; return the largest count.
 
+    With `half`, a fluid pair (i, j) is stored once, under min(i, j); ghosts (j >= n) are always
+    stored under their fluid partner (the list for the symmetric pair loop).
     If a particle has more neighbours than nbr.shape[1] the count is still returned in full
     so that the caller can grow the list and rebuild.
     """
@@ -43,7 +45,7 @@ def build_verlet_list(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
                 cc = jx + ncx * jy
                 for s in range(cell_start[cc], cell_start[cc + 1]):
                     j = cell_items[s]
-                    if j == i:
+                    if j == i or (half and j < i):
                         continue
                     dx = xi - X[j]
                     dy = yi - Y[j]
@@ -53,3 +55,4 @@ def build_verlet_list(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
                         c += 1
         nbr_count[i] = c
     return nbr_count[:n].max()
+

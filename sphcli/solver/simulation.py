@@ -18,7 +18,7 @@ from .ghosts import find_ghost_parents, ghost_capacity, update_ghosts
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
 from .neighbours import bin_particles, build_verlet_list
-from .rhs import evaluate_rhs
+from .rhs import evaluate_rhs, evaluate_rhs_symmetric
 
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
 
@@ -32,6 +32,9 @@ class Simulation:
         self.case = case
         self.c: SolverConstants = constants_from_case(case)
         self.cfl = float(case.time.cfl)
+        # "symmetric": each pair once, applied to both particles (fast path, default);
+        # "gather": each particle sums over all its neighbours (the straightforward reference)
+        self.symmetric = case.solver.pair_scheme == "symmetric"
         init = initial_state(case, self.c)
         self.n = n = init["x"].size
         self.band = 2.0 * self.c.h + self.c.skin
@@ -47,6 +50,12 @@ class Simulation:
         self.xb = np.zeros(n)
         self.yb = np.zeros(n)
         self.nbr = np.zeros((n, self._initial_stride()), np.int32)
+        if self.symmetric:
+            import numba
+
+            chunks = max(1, numba.get_num_threads())
+            self.bounds = np.linspace(0, n, chunks + 1).astype(np.int64)
+            self.acc_pairs = np.zeros((chunks, 6, n))
         self.nbr_count = np.zeros(n, np.int64)
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
         self.rebuilds = 0
@@ -66,7 +75,7 @@ class Simulation:
     # -- set-up -----------------------------------------------------------------------------
     def _initial_stride(self) -> int:
         r = (2.0 * self.c.h + self.c.skin) / self.c.dx
-        return int(math.pi * r * r * 1.3) + 16
+        return int(math.pi * r * r * (0.7 if self.symmetric else 1.3)) + 16
 
     def _rebuild(self):
         """New ghost parent set and Verlet list from the current positions."""
@@ -89,7 +98,8 @@ class Simulation:
         bin_particles(self.X, self.Y, n_all, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items)
         while True:
             kmax = build_verlet_list(self.X, self.Y, n, x_lo, y_lo, radius, ncx, ncy, cell_start,
-                                     cell_items, radius, self.nbr, self.nbr_count)
+                                     cell_items, radius, self.nbr, self.nbr_count,
+                                     self.symmetric)
             if kmax <= self.nbr.shape[1]:
                 break
             self.nbr = np.zeros((n, int(kmax * 1.2) + 8), np.int32)
@@ -123,10 +133,13 @@ class Simulation:
             self._rebuild()
         else:
             self._update_ghosts()
-        self.pairs = evaluate_rhs(self.X, self.Y, self.U, self.V, self.P, self.RHO, self.VOL,
-                                  self.m, self.n, self.nbr, self.nbr_count, c.kid, c.h,
-                                  c.sigma_h4, c.rho0, c.c0, c.g, c.nu, c.viscous_term, c.delta,
-                                  self.drho, self.du, self.dv, self.visc_power)
+        args = (self.X, self.Y, self.U, self.V, self.P, self.RHO, self.VOL, self.m, self.n,
+                self.nbr, self.nbr_count, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
+                c.viscous_term, c.delta, self.drho, self.du, self.dv, self.visc_power)
+        if self.symmetric:
+            self.pairs = evaluate_rhs_symmetric(*args, self.bounds, self.acc_pairs)
+        else:
+            self.pairs = evaluate_rhs(*args)
         self.power = float(self.visc_power.sum())
         self.rhs_evaluations += 1
 
