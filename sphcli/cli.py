@@ -87,6 +87,15 @@ def _print_summary(case, summary):
                 f"SPH {summary.ek_ratio:.4f} | Lighthill {light:.4f} | exact linear {exact:.4f}")
     tab.add_row("run file", str(Path(summary.run_dir) / "run.h5"))
     console.print(tab)
+    clustering = summary.extra.get("clustering_index", 0.0)
+    if clustering > CLUSTERING_WARNING:
+        err_console.print(
+            f"[yellow]warning:[/] particle clustering: {100 * clustering:.2g} % of neighbour pairs "
+            f"are closer than dx/2 (pairing instability; see `sphwave analyze rdf`)",
+            highlight=False)
+
+
+CLUSTERING_WARNING = 1e-3  # share of pairs closer than dx/2; 0 on a lattice
 
 
 def _set_threads(threads: int):

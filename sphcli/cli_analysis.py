@@ -26,6 +26,10 @@ def _fail(message: str, code: int = 2):
     raise typer.Exit(code)
 
 
+def _warn(message: str):
+    err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+
+
 def _user_errors():
     """Exception types that are the user's doing (bad path, not a run file, bad snapshot...)."""
     from .analysis import AnalysisError
@@ -151,8 +155,12 @@ def energy(
     fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
     no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
 ):
-    """Decay rate (both SPEC §9 fits) against Lighthill and the exact linear solution, and the
-    energy budget E_m - E_m(0) = W_nu + numerical; figure of E_k/E_k(0)."""
+    """Decay rate, energy budget and E_k/E_k(0) figure of one or more runs.
+
+    Fits beta both ways of SPEC §9 (E_k maxima; ln E_m after --skip periods) and reports
+    beta/beta_Lighthill, beta/beta_exact and Re_eff; splits E_m(t) - E_m(0) into the viscous
+    work W_nu and the rest (numerical dissipation), as fractions of E_m(0).
+    """
     from .analysis.energy import analyze_energy, energy_budget
 
     fmt = _check_format(fmt)
@@ -188,19 +196,19 @@ def energy(
     from .kernels import KERNELS
 
     tab = Table(title="Decay rate β (SPEC §9) against Lighthill and the exact linear solution",
-                title_style="bold", box=box.SIMPLE_HEAD)
-    for col in ("run", "case", "fit", "β/β_L", "β/β_ex", "Re_eff"):
-        tab.add_column(col, justify="left" if col in ("run", "case", "fit") else "right",
-                       no_wrap=col in ("case", "fit"))
+                title_style="bold", box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
+    for col in ("run", "kernel", "Re", "H/dx", "dx/h", "periods", "fit", "β/β_L", "β/β_ex",
+                "Re_eff"):
+        tab.add_column(col, justify="left" if col in ("run", "kernel", "fit") else "right",
+                       no_wrap=col != "run")
     for r in results:
-        case = (f"{KERNELS[r['kernel']].label} Re {_f(r['Re'], '{:g}')} H/dx {r['H_dx']} "
-                f"dx/h {r['dx_h']:.3g}, {r['periods']:.3g} T")
         for key, what in (("ek_maxima", "E_k max"), ("em_ripple", "E_m fit")):
             m = r[key]
-            first = key == "ek_maxima"
-            tab.add_row(Path(r["run"]).name if first else "",
-                        case if first else "", what, _f(m["beta_over_lighthill"]),
-                        _f(m["beta_over_exact"]), _f(m["Re_eff"], "{:.1f}"))
+            first = [Path(r["run"]).name, KERNELS[r["kernel"]].label, _f(r["Re"], "{:g}"),
+                     str(r["H_dx"]), f"{r['dx_h']:.3g}", f"{r['periods']:.3g}"]
+            tab.add_row(*(first if key == "ek_maxima" else [""] * len(first)), what,
+                        _f(m["beta_over_lighthill"]), _f(m["beta_over_exact"]),
+                        _f(m["Re_eff"], "{:.1f}"))
     console.print(tab)
     console.print(f"E_k max: ln E_k at its maxima t ≈ nT/2; E_m fit: ln E_m on t > {skip:g} T "
                   "with the ripple model ln E_m = c - β(t + sin 2ωt / 2ω); β_ex: exact "
@@ -237,8 +245,11 @@ def vorticity(
     fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
     no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
 ):
-    """Vorticity from the first-order corrected gradient with ghosts (SPEC §7), stored in
-    /analysis/vorticity/NNNNNN of the run file; field figure and noise index per snapshot."""
+    """Vorticity field, noise index and figure at the chosen snapshots.
+
+    First-order corrected SPH gradient with free-slip ghosts (SPEC §7), stored in
+    /analysis/vorticity/NNNNNN of run.h5.
+    """
     from .analysis.vorticity import analyze_vorticity, store_vorticity
 
     fmt = _check_format(fmt)
@@ -251,11 +262,14 @@ def vorticity(
     for i in indices:
         try:
             res = analyze_vorticity(run, i, corrected=not uncorrected)
-            stored = store_vorticity(run, res) if not uncorrected else None
         except _user_errors() as exc:
             _fail(str(exc))
-        except OSError as exc:
-            _fail(f"{run.file}: cannot store the vorticity ({exc.strerror or exc})")
+        stored = None
+        if not uncorrected:
+            try:
+                stored = store_vorticity(run, res)
+            except OSError as exc:
+                _warn(f"{run.file}: vorticity not stored ({exc.strerror or exc})")
         if d is not None:
             from .analysis.plots import plot_vorticity
 
@@ -285,15 +299,15 @@ def vorticity(
                     _f(r["bulk_rms"], "{:.3e}"), _f(r["surface_max"], "{:.3e}"),
                     _f(r.get("P_ratio"), "{:.4f}"), str(r["n_singular"]))
     console.print(tab)
-    console.print(f"ω in units of sqrt(g/H); bulk: deeper than {rows[0]['layer_depth']:.3g} H "
-                  "= max(2h, 5δ), δ = sqrt(2ν/ω) the viscous surface layer; N_ω = rms ω bulk / "
-                  "(k u_rms), u_rms = sqrt(2E_m/M): a clean field has N_ω ≪ 1; P_ν/P_D: "
-                  "viscous-term power over -2μ∫D:D dV from the corrected gradients",
-                  highlight=False)
+    console.print(f"ω in units of sqrt(g/H); bulk = deeper than {rows[0]['layer_depth']:.3g} H "
+                  "= max(2h, 5δ), δ = sqrt(2ν/ω) the viscous surface layer; noise N_ω = "
+                  "rms(ω - S[ω]) over the bulk / (k u_rms), S the kernel (Shepard) average, "
+                  "u_rms = sqrt(2E_m/M): ~1e-3 clean, ≳ 1e-2 noisy; P_ν/P_D: viscous-term power "
+                  "over -2μ∫D:D dV from the corrected gradients", highlight=False)
     stored = [r["stored"] for r in rows if r["stored"]]
     if stored:
-        console.print(f"stored in {run.file}: " + ", ".join("/" + n for n in stored),
-                      highlight=False)
+        console.print(f"stored in {run.file}: /analysis/vorticity/ "
+                      + " ".join(n.rsplit("/", 1)[-1] for n in stored), highlight=False)
     _print_figures(figures)
 
 
@@ -310,8 +324,11 @@ def rdf(
     fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
     no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
 ):
-    """Radial particle density function (SPEC §8) against the initial lattice, with the
-    clustering index (share of pairs closer than dx/2) per snapshot."""
+    """Radial particle density function and clustering index at the chosen snapshots.
+
+    SPEC §8, compared with the initial lattice; clustering index = share of pairs closer
+    than dx/2.
+    """
     from .analysis.rdf import analyze_rdf, lattice_reference, store_rdf
 
     fmt = _check_format(fmt)
@@ -325,11 +342,13 @@ def rdf(
     for i in indices:
         try:
             res = analyze_rdf(run, i, all_particles=all_particles, dq=dq)
-            store_rdf(run, res)
         except _user_errors() as exc:
             _fail(str(exc))
+        try:
+            res["stored"] = store_rdf(run, res)
         except OSError as exc:
-            _fail(f"{run.file}: cannot store the rdf ({exc.strerror or exc})")
+            res["stored"] = None
+            _warn(f"{run.file}: rdf not stored ({exc.strerror or exc})")
         if d is not None:
             from .analysis.plots import plot_rdf
 
@@ -361,8 +380,9 @@ def rdf(
                     _f(r["clustering"], "{:.3e}"), _f(float(r["rho_r"].max()), "{:.3g}"),
                     _f(float(ref["rho_r"].max()), "{:.3g}"))
     console.print(tab)
+    where = f"; stored in {run.file}: /analysis/rdf" if any(r["stored"] for r in rows) else ""
     console.print("clustering = share of the pairs within 2h closer than dx/2 (0 for the initial "
-                  f"lattice); stored in {run.file}: /analysis/rdf", highlight=False)
+                  f"lattice){where}", highlight=False)
     _print_figures(figures)
 
 
@@ -376,8 +396,10 @@ def kernels(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="figure directory (default: .)"),
     fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
 ):
-    """Properties of every kernel (SPEC §4): normalisation, W(0), W'' zero, second moment,
-    lattice neighbours, Fourier transform."""
+    """Table of kernel properties; --plot for W, W'' and the Fourier transforms.
+
+    SPEC §4: normalisation, W(0), zero of W'', second moment, lattice neighbours, spectra.
+    """
     from .analysis.kernelprops import kernel_table
     from .kernels import KERNELS
 
@@ -436,8 +458,11 @@ def export(
     at: List[str] = typer.Option([], "--at", help="only these snapshot times in periods "
                                  "(default: all)"),
 ):
-    """One VTU per snapshot (points with x, y, u, v, rho, p, m and vorticity where computed)
-    and a .pvd collection with the time values, for ParaView."""
+    """Write one VTU per snapshot and a .pvd time series for ParaView.
+
+    Point data x, y, u, v, velocity, rho, p, m, and vorticity where `analyze vorticity`
+    stored it.
+    """
     from .export import VTU_DIR, export_run
 
     if fmt.lower() != "vtu":

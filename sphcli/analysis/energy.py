@@ -150,7 +150,7 @@ def energy_budget(energy: dict) -> dict:
         t=t, dEm=dem, Wnu=w, rest=rest, Em0=em0,
         dEm_frac=float(dem[-1] / scale), Wnu_frac=float(w[-1] / scale),
         numerical_frac=float(rest[-1] / scale), numerical_max_frac=float(rest[k] / scale),
-        viscous_share=float(w[-1] / dem[-1]) if dem[-1] != 0 else float("nan"),
+        viscous_share=float(w[-1] / dem[-1]) + 0.0 if dem[-1] != 0 else float("nan"),
     )
 
 

@@ -1,15 +1,23 @@
 """Neighbour pairs for post-processing, from scipy's cKDTree, in bounded-memory chunks."""
 from __future__ import annotations
 
+import math
 from typing import Iterator
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-DEFAULT_CHUNK = 20000  # target particles per chunk: bounds memory at ~ chunk * neighbours pairs
+PAIRS_PER_CHUNK = 2_000_000  # about 16 float64 arrays of this length live at once (~250 MB)
 
 
-def pair_chunks(x, y, targets, radius: float, chunk: int = DEFAULT_CHUNK,
+def _chunk_size(x, y, radius: float) -> int:
+    """Targets per chunk so that a chunk holds about PAIRS_PER_CHUNK pairs (uniform density)."""
+    area = max(float(np.ptp(x)) * float(np.ptp(y)), 1e-300)
+    neighbours = max(math.pi * radius * radius * x.size / area, 1.0)
+    return int(min(max(PAIRS_PER_CHUNK / neighbours, 256), 200_000))
+
+
+def pair_chunks(x, y, targets, radius: float, chunk: int | None = None,
                 include_self: bool = False) -> Iterator[tuple]:
     """Yield (start, count, i, j, rx, ry, r) for all pairs |r_i - r_j| <= radius with i in `targets`.
 
@@ -23,6 +31,7 @@ def pair_chunks(x, y, targets, radius: float, chunk: int = DEFAULT_CHUNK,
     targets = np.asarray(targets, dtype=np.int64)
     pts = np.column_stack([x, y])
     tree = cKDTree(pts)
+    chunk = _chunk_size(x, y, radius) if chunk is None else int(chunk)
     for start in range(0, targets.size, chunk):
         tg = targets[start:start + chunk]
         sub = cKDTree(pts[tg])

@@ -73,16 +73,17 @@ def plot_energy_decay(runs, path, log: bool = False, maxima=None) -> Path:
             ax.plot(np.asarray(tm) * ts, np.asarray(vm) / ek[0], "o", ms=3.5, mfc="none",
                     color=line.get_color())
         t_max = max(t_max, float(e["t"][-1]) * ts)
-        setups.setdefault((p.Re, p.epsilon, p.H, p.g, case.L), float(e["t"][-1]))
-        setups[(p.Re, p.epsilon, p.H, p.g, case.L)] = max(setups[(p.Re, p.epsilon, p.H, p.g,
-                                                                   case.L)], float(e["t"][-1]))
-    for (re, eps, H, g, L), t_end in setups.items():
+        key = (p.Re, p.epsilon, p.H, p.g, case.L)
+        setups[key] = max(setups.get(key, 0.0), float(e["t"][-1]))
+    greys = ("k", "0.5", "#8c564b", "#17becf", "#bcbd22")
+    for n, ((re, eps, H, g, L), t_end) in enumerate(setups.items()):
         tt = np.linspace(0.0, t_end, 1200)
         ts = math.sqrt(g / H)
         tag = f" (Re {_fmt_re(re)})" if len(setups) > 1 else ""
-        ax.plot(tt * ts, theory.lighthill_ek_ratio(tt, re, eps, H, g, L), "k--", lw=0.9,
-                label="Lighthill, eq. (8)" + tag)
-        ax.plot(tt * ts, theory.exact_ek_ratio(tt, re, eps, H, g, L), ":", color="0.35", lw=1.4,
+        col = greys[n % len(greys)]
+        ax.plot(tt * ts, theory.lighthill_ek_ratio(tt, re, eps, H, g, L), "--", color=col,
+                lw=0.9, label="Lighthill, eq. (8)" + tag)
+        ax.plot(tt * ts, theory.exact_ek_ratio(tt, re, eps, H, g, L), ":", color=col, lw=1.5,
                 label="exact linear (Wu et al.)" + tag)
     ax.set_xlabel(r"$t\,\sqrt{g/H}$")
     ax.set_ylabel(r"$E_k / E_k(0)$")
@@ -93,7 +94,7 @@ def plot_energy_decay(runs, path, log: bool = False, maxima=None) -> Path:
     else:
         ax.set_ylim(0.0, 1.05)
     ax.set_title("Kinetic energy decay of the viscous standing wave")
-    ax.legend(loc="upper right" if not log else "lower left", ncol=1, framealpha=0.9)
+    ax.legend(loc="best" if not log else "lower left", ncol=1, framealpha=0.9)
     return _save(fig, path)
 
 
@@ -179,7 +180,7 @@ def plot_kernels(names, path) -> Path:
     plt = _plt()
     q = np.linspace(0.0, 2.0, 801)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.0, 3.8))
-    for n in names:
+    for m, n in enumerate(names):
         k = Kernel(n)
         lab = KERNELS[n].label
         line, = a1.plot(q, k.sigma * k.w(q), lw=1.4, label=lab)
@@ -187,8 +188,8 @@ def plot_kernels(names, path) -> Path:
         z = k.second_derivative_zero()
         if math.isfinite(z):
             a2.plot([z], [0.0], "o", ms=4, color=line.get_color())
-            a2.annotate(f"{z:.4g}", (z, 0.0), textcoords="offset points", xytext=(4, 6),
-                        fontsize=8, color=line.get_color())
+            a2.annotate(f"{lab}: W'' = 0 at q = {z:.4g}", (z, 0.0), textcoords="offset points",
+                        xytext=(12, -14 - 12 * m), fontsize=8, color=line.get_color())
     a2.axhline(0.0, color="k", lw=0.6)
     a1.set_xlabel("q = r/h")
     a2.set_xlabel("q = r/h")

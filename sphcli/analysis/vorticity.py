@@ -9,13 +9,18 @@ supports at the free surface included. `corrected=False` gives the plain SPH est
 for comparison. Sums run over fluid and mirrored ghost particles (free-slip velocities, SPEC §6).
 
 Noise figure of merit (`vorticity_noise`): the potential wave has no vorticity outside the
-viscous surface layer of thickness delta = sqrt(2 nu/omega) (SPEC §3.3), so
+viscous surface layer of thickness delta = sqrt(2 nu/omega) (SPEC §3.3), and what a healthy run
+has there is smooth on the kernel scale; particle noise is not. So
 
-    N_omega = rms(omega over particles deeper than max(2h, 5 delta)) / (k u_rms),
-    u_rms = sqrt(2 E_m(t) / M)
+    N_omega = rms( omega - S[omega] ) / (k u_rms)     over particles deeper than max(2h, 5 delta)
+    S[f]_i  = sum_j f_j W_ij V_j / sum_j W_ij V_j     (Shepard kernel average, ghosts included)
+    u_rms   = sqrt(2 E_m(t) / M)
 
-compares the spurious bulk vorticity with the wave's own velocity-gradient scale (the potential
-wave's strain rate has rms sqrt(2) k u_rms). A clean field has N_omega << 1.
+measures the particle-scale part of the vorticity against the wave's velocity-gradient scale
+(the potential wave's strain rate has rms sqrt(2) k u_rms). Measured (H/dx = 50, Re = 500, WC2):
+5e-4 at 3T for the run itself, 2e-3 / 2e-2 with random velocity noise of 0.1 % / 1 % of u_rms
+added; a field with N_omega of order 1e-2 or more is noisy. The rms of omega itself in the same
+region (`bulk_rms`, coherent plus noise) is reported alongside.
 """
 from __future__ import annotations
 
@@ -76,12 +81,40 @@ def velocity_gradients(x, y, u, v, vol, n_targets: int, h: float, kernel: str,
 
 
 def snapshot_gradients(snap: dict, case, corrected: bool = True) -> dict:
-    """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (SPEC §6, §7)."""
+    """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (SPEC §6, §7);
+    the fluid-plus-ghost arrays are returned under 'arrays' (n_fluid under 'n')."""
     from ..solver.ghosts import with_ghosts
 
     arr, n = with_ghosts(snap, case)
-    return velocity_gradients(arr["x"], arr["y"], arr["u"], arr["v"], arr["vol"], n, case.h,
-                              case.discretization.kernel, corrected=corrected)
+    out = velocity_gradients(arr["x"], arr["y"], arr["u"], arr["v"], arr["vol"], n, case.h,
+                             case.discretization.kernel, corrected=corrected)
+    out["arrays"], out["n"] = arr, n
+    return out
+
+
+def ghost_vorticity(omega: np.ndarray, arrays: dict, n: int) -> np.ndarray:
+    """omega of fluid then ghosts: a single mirror flips the sign of omega, a corner ghost (two
+    mirrors) keeps it (SPEC §6)."""
+    from ..solver.ghosts import CORNER_LEFT, CORNER_RIGHT
+
+    kind = arrays["kind"][n:]
+    sign = np.where((kind == CORNER_LEFT) | (kind == CORNER_RIGHT), 1.0, -1.0)
+    return np.concatenate([omega, sign * omega[arrays["parent"][n:]]])
+
+
+def shepard_average(x, y, f, vol, n_targets: int, h: float, kernel: str) -> np.ndarray:
+    """S[f]_i = sum_j f_j W_ij V_j / sum_j W_ij V_j over j within 2h, i itself included."""
+    ker = Kernel(kernel)
+    n = int(n_targets)
+    num = np.zeros(n)
+    den = np.zeros(n)
+    f = np.asarray(f, dtype=np.float64)
+    vol = np.asarray(vol, dtype=np.float64)
+    for start, m, i, j, _rx, _ry, r in pair_chunks(x, y, np.arange(n), 2.0 * h, include_self=True):
+        w = ker.w(r / h) * vol[j]
+        num[start:start + m] += np.bincount(i, weights=w * f[j], minlength=m)[:m]
+        den[start:start + m] += np.bincount(i, weights=w, minlength=m)[:m]
+    return num / np.where(den > 0, den, 1.0)
 
 
 def surface_layer_thickness(case) -> float:
@@ -89,9 +122,9 @@ def surface_layer_thickness(case) -> float:
     return math.sqrt(2.0 * case.nu / case.omega)
 
 
-def vorticity_noise(snap: dict, omega: np.ndarray, case, em: float) -> dict:
-    """Noise index N_omega = rms(omega below the surface layer) / (k u_rms), u_rms = sqrt(2E_m/M)
-    (module docstring), with the surface-layer vorticity for comparison; all in sqrt(H/g) units."""
+def vorticity_noise(snap: dict, omega: np.ndarray, case, em: float, omega_smooth=None) -> dict:
+    """Noise index N_omega (module docstring) with the bulk rms and the surface-layer vorticity;
+    vorticities reported in sqrt(g/H) units. `omega_smooth` = S[omega] (omega itself if None)."""
     p = case.physics
     scale_t = math.sqrt(p.H / p.g)
     depth = depth_below_surface(snap["x"], snap["y"], case.L, case.dx)
@@ -100,13 +133,18 @@ def vorticity_noise(snap: dict, omega: np.ndarray, case, em: float) -> dict:
     top = depth < max(surface_layer_thickness(case), case.dx)
     mass = float(np.sum(snap["m"]))
     u_rms = math.sqrt(max(2.0 * em / mass, 0.0)) if mass > 0 else float("nan")
-    rms_bulk = float(np.sqrt(np.mean(omega[bulk] ** 2))) if bulk.any() else float("nan")
     ref = case.k * u_rms
+    fluct = omega - (omega if omega_smooth is None else omega_smooth)
+
+    def rms(a, m):
+        return float(np.sqrt(np.mean(a[m] ** 2))) if m.any() else float("nan")
+
     return dict(
-        noise_index=rms_bulk / ref if ref > 0 else float("nan"),
-        bulk_rms=rms_bulk * scale_t,
+        noise_index=rms(fluct, bulk) / ref if ref > 0 else float("nan"),
+        bulk_index=rms(omega, bulk) / ref if ref > 0 else float("nan"),
+        bulk_rms=rms(omega, bulk) * scale_t,
         bulk_max=float(np.max(np.abs(omega[bulk]))) * scale_t if bulk.any() else float("nan"),
-        surface_rms=float(np.sqrt(np.mean(omega[top] ** 2))) * scale_t if top.any() else float("nan"),
+        surface_rms=rms(omega, top) * scale_t,
         surface_max=float(np.max(np.abs(omega[top]))) * scale_t if top.any() else float("nan"),
         max_abs=float(np.max(np.abs(omega))) * scale_t,
         layer_depth=layer, n_bulk=int(bulk.sum()), u_rms=u_rms,
@@ -129,7 +167,10 @@ def analyze_vorticity(run, index: int, corrected: bool = True) -> dict:
     e = run.energy
     t = snap["t"]
     em = float(np.interp(t, e["t"], e["Em"])) if len(e.get("t", [])) else float("nan")
-    noise = vorticity_noise(snap, grads["omega"], case, em)
+    arr, n = grads["arrays"], grads["n"]
+    smooth = shepard_average(arr["x"], arr["y"], ghost_vorticity(grads["omega"], arr, n),
+                             arr["vol"], n, case.h, case.discretization.kernel)
+    noise = vorticity_noise(snap, grads["omega"], case, em, omega_smooth=smooth)
     out = dict(index=index, t=t, periods=t / case.period, step=snap["step"],
                omega=grads["omega"], snapshot=snap, n_singular=grads["n_singular"], **noise)
     if case.nu > 0 and "Pnu" in e and len(e["t"]):
@@ -153,7 +194,7 @@ def store_vorticity(run, result: dict) -> str:
         d.attrs["t"] = result["t"]
         d.attrs["step"] = result["step"]
         d.attrs["method"] = "first-order corrected SPH gradient with ghosts (SPEC §7)"
-        for k in ("noise_index", "bulk_rms", "surface_max", "P_ratio"):
+        for k in ("noise_index", "bulk_index", "bulk_rms", "surface_max", "P_ratio"):
             if k in result:
                 d.attrs[k] = result[k]
     return name

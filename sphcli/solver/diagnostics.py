@@ -64,3 +64,26 @@ def check_health(n, X, Y, U, V, RHO, L, H, rho0, band):
         if abs(RHO[i] / rho0 - 1.0) > band:
             return DENSITY_BAND, i
     return HEALTHY, -1
+
+
+@nb.njit(cache=True)
+def close_pair_fraction(n, X, Y, nbr, nbr_count, support, close):
+    """Share of the fluid-fluid pairs within `support` that are closer than `close`
+    (clustering / pairing-instability indicator; 0 on an undisturbed lattice with close < dx)."""
+    total = 0
+    near = 0
+    c2 = close * close
+    s2 = support * support
+    for i in range(n):
+        for k in range(nbr_count[i]):
+            j = nbr[i, k]
+            if j >= n:
+                continue
+            dx = X[i] - X[j]
+            dy = Y[i] - Y[j]
+            r2 = dx * dx + dy * dy
+            if r2 < s2:
+                total += 1
+                if r2 < c2:
+                    near += 1
+    return near / max(total, 1)

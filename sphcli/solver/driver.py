@@ -174,13 +174,15 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
 
     wall = time.perf_counter() - t0
     writer.status = "finished"
-    writer.extra_attrs.update(wall_time=wall_before + wall, steps=sim.step)
+    clustering = sim.clustering_index()
+    writer.extra_attrs.update(wall_time=wall_before + wall, steps=sim.step,
+                              clustering_index=clustering)
     checkpoint(wall)
     ek = writer.energy["Ek"]
     return RunSummary(run_dir=run_dir, n_fluid=sim.n, steps=sim.step, t_end=sim.t,
                       wall_time=wall, rhs_evaluations=sim.rhs_evaluations - evals_before,
                       pair_interactions=pairs_total, ek_ratio=ek[-1] / ek[0],
-                      resumed_from_step=start_step)
+                      resumed_from_step=start_step, extra=dict(clustering_index=clustering))
 
 
 def _write_last_good(sim: Simulation, writer: RunWriter):

@@ -185,6 +185,11 @@ class Simulation:
                 f"v = {self.V[i]:.3g}, rho = {self.RHO[i]:.6g})")
 
     # -- observables ------------------------------------------------------------------------
+    def clustering_index(self) -> float:
+        """Share of fluid pairs (r < 2h) closer than dx/2 in the current Verlet list."""
+        return float(diag.close_pair_fraction(self.n, self.X, self.Y, self.nbr, self.nbr_count,
+                                              2.0 * self.c.h, 0.5 * self.c.dx))
+
     def energies(self) -> dict[str, float]:
         """E_k, E_p, E_c (= E_c - E_c(0) with E_c measured from rho0), E_m, P_nu, W_nu (SPEC §9)."""
         c, n = self.c, self.n
