@@ -36,7 +36,7 @@ bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers.py
 
 paper-small: $(STAMP)
-	$(BIN)/sphwave sweep cases/paper_small.yaml --out runs/paper_small
+	-$(BIN)/sphwave sweep cases/paper_small.yaml --out runs/paper_small --jobs 2
 	$(BIN)/sphwave report runs/paper_small --out docs/results
 
 clean:

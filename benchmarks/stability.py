@@ -49,6 +49,7 @@ def main():
                                 outcome = "blew up at " + msg.split(":")[0].replace("unstable at ", "")
                                 outcome += " (" + msg.split(": ", 1)[1].split(" (")[0] + ")"
                                 ratio = "-"
+                                outcome = outcome.replace("|", "\\|")
                         ac = cfl * min(case.h, 2 * case.dx) / case.dx
                         print(f"| {kernel} | {H_dx} | {dx_h} | {Re:g} | {cfl:g} | {ac:.2f} | "
                               f"{outcome} | {ratio} | {time.perf_counter() - t0:.0f} |", flush=True)

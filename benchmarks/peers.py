@@ -1,0 +1,92 @@
+"""sphwave beside PySPH on the same case and machine, in one go (anchors: ../shared/anchors).
+
+Runs the PySPH standing-wave anchor (`standing_wave.py`, PySPH 1.0b2 with OpenMP) and sphwave at
+the same H/dx, then prints fluid particle right-hand-side evaluations per second for both and
+their ratio. PySPH is looked for in $PYSPH_VENV (default ~/.venv-pysph); without it the PySPH
+row is skipped with a message. Install it with
+    python3 -m venv ~/.venv-pysph && ~/.venv-pysph/bin/pip install pysph==1.0b2
+
+    python benchmarks/peers.py --H-dx 100 --periods 0.2 --threads 2
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ANCHOR = Path(__file__).resolve().parents[1].parent / "shared" / "anchors" / "pysph" / "standing_wave.py"
+
+
+def run_pysph(venv: Path, H_dx: int, periods: float, threads: int) -> dict | None:
+    py = venv / "bin" / "python"
+    if not py.exists():
+        print(f"PySPH: skipped (no {py}; see this script's docstring to install PySPH 1.0b2)")
+        return None
+    if not ANCHOR.exists():
+        print(f"PySPH: skipped (anchor case {ANCHOR} not found)")
+        return None
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+        cmd = [str(py), str(ANCHOR), "--openmp", "--disable-output", "-d", d, "--N", str(H_dx),
+               "--periods", str(periods)]
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        if res.returncode != 0:
+            print("PySPH: failed:", res.stderr.strip().splitlines()[-1:])
+            return None
+        r = json.loads(Path(d, "result.json").read_text())
+    evals = r["particle_steps_per_s"]            # PySPH's integrator: one RHS per step
+    period_s = r["T"] / r["dt"] * r["n_fluid"] / evals
+    return dict(code="PySPH 1.0b2 (PEC, dt = 0.25 h/c0)", evals=evals,
+                pairs=r["pair_interactions_per_s"], period_s=period_s)
+
+
+def run_sphwave(H_dx: int, periods: float, threads: int) -> dict:
+    import numba
+
+    from sphcli.case import load_case
+    from sphcli.solver.driver import run_case
+
+    numba.set_num_threads(threads)
+    warm = load_case("cases/standing_wave.yaml", ["discretization.H_dx=10", "time.periods=0.05"])
+    with tempfile.TemporaryDirectory() as d:
+        run_case(warm, d)                          # JIT / cache load outside the timing
+    case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
+                                                  f"time.periods={periods}",
+                                                  "output.snapshot_every=100"])
+    with tempfile.TemporaryDirectory() as d:
+        s = run_case(case, d)
+    return dict(code="sphwave (RK4, dt = 2 dx/c0)", evals=s.evaluations_per_s,
+                pairs=s.pairs_per_s, period_s=s.wall_time / periods)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--H-dx", type=int, default=100)
+    ap.add_argument("--periods", type=float, default=0.2)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--pysph-venv", default=os.environ.get("PYSPH_VENV",
+                                                           str(Path.home() / ".venv-pysph")))
+    a = ap.parse_args()
+    t0 = time.time()
+    rows = [run_sphwave(a.H_dx, a.periods, a.threads)]
+    peer = run_pysph(Path(a.pysph_venv), a.H_dx, a.periods, a.threads)
+    if peer:
+        rows.append(peer)
+    print(f"H/dx = {a.H_dx}, dx/h = 0.5, WC2, {a.threads} threads, {a.periods} periods each")
+    print("| code | fluid particle-evaluations/s | pair interactions/s | one period (s) |")
+    print("|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['code']} | {r['evals']:.3g} | {r['pairs']:.3g} | {r['period_s']:.3g} |")
+    if peer:
+        print(f"ratio sphwave/PySPH: {rows[0]['evals'] / peer['evals']:.2f}x per evaluation, "
+              f"{peer['period_s'] / rows[0]['period_s']:.2f}x per wave period")
+    print(f"({time.time() - t0:.0f} s)", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

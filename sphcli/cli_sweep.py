@@ -1,0 +1,347 @@
+"""CLI commands `sphwave sweep` and `sphwave report` (typer): thin parsing and printing around
+sphcli.sweep and sphcli.report. `sphcli.cli` calls `register(app)`.
+
+Errors the user can cause print one line `error: ...` on stderr and exit with status 2.
+`sweep` exits 0 when every run finished, 1 when some run failed (unstable, error, worker lost),
+130 when stopped by Ctrl-C / SIGTERM (running runs checkpoint first; rerun to resume).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+from rich.console import Console
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+def _init_consoles():
+    """Fresh consoles for this command (they read the terminal width, COLUMNS, when made)."""
+    global console, err_console
+    console = Console()
+    err_console = Console(stderr=True)
+
+
+def _fail(message: str, code: int = 2):
+    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _warn(message: str):
+    err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+
+
+def _fmt_s(s) -> str:
+    from .report import format_seconds
+
+    return format_seconds(s)
+
+
+def _fmt_n(x: float) -> str:
+    return f"{x:.3g}" if x >= 1e4 else f"{x:g}"
+
+
+STATUS_STYLE = {"finished": "green", "failed": "red", "unstable": "red", "lost": "red",
+                "interrupted": "yellow", "pending": "dim", "running": "cyan"}
+
+
+class RichReporter:
+    """Progress over the whole sweep (weighted by each run's estimated cost): runs done, running,
+    failed, elapsed and ETA; one line per run that ends or is retried."""
+
+    def __init__(self, quiet: bool = False):
+        self.quiet = quiet
+        self.bar = None
+
+    def begin(self, todo, entries, executor):
+        from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
+                                   TimeRemainingColumn)
+
+        self.total = len(entries)
+        self.done = sum(1 for e in entries if e["status"] == "finished")
+        self.failed = sum(1 for e in entries if e["status"] == "failed")
+        self.weight = {r["name"]: max(r["seconds"], 1e-3) for r in todo}
+        self.frac = {n: 0.0 for n in self.weight}
+        self.running: set[str] = set()
+        skipped = self.done
+        console.print(f"{len(todo)} run(s) to do, {skipped} finished already"
+                      + (f", {self.failed} cannot run" if self.failed else "")
+                      + f"; {executor.describe()}", highlight=False)
+        for e in entries:
+            if e["status"] == "failed":
+                console.print(f"[red]✗[/] {e['name']}: {e['error']}", highlight=False, soft_wrap=True)
+        if self.quiet or not todo:
+            return
+        self.bar = Progress(TextColumn("[bold]sweep"), BarColumn(),
+                            TextColumn("{task.fields[done]}/{task.fields[nruns]} done"),
+                            TextColumn("[cyan]{task.fields[running]} running"),
+                            TextColumn("[red]{task.fields[failed]} failed"),
+                            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                            console=console, transient=False)
+        self.task = self.bar.add_task("sweep", total=sum(self.weight.values()), done=self.done,
+                                      nruns=self.total, running=0, failed=self.failed)
+        self.bar.start()
+
+    def _refresh(self):
+        if self.bar is None:
+            return
+        done = sum(self.weight[n] * min(max(f, 0.0), 1.0) for n, f in self.frac.items())
+        self.bar.update(self.task, completed=done, done=self.done, running=len(self.running),
+                        failed=self.failed)
+
+    def _print(self, text: str):
+        (self.bar.console if self.bar is not None else console).print(text, highlight=False,
+                                                                      soft_wrap=True)
+
+    def event(self, kind, name, data):
+        if kind == "start":
+            self.running.add(name)
+        elif kind == "progress":
+            self.frac[name] = float(data.get("fraction") or 0.0)
+        elif kind == "retry":
+            self.running.discard(name)
+            self._print(f"[yellow]↻[/] {name}: {data.get('reason')}; retrying "
+                        f"(attempt {data.get('attempt')})")
+        elif kind == "done":
+            self.running.discard(name)
+            st = data.get("status")
+            if name in self.frac:
+                self.frac[name] = 1.0
+            if st == "finished":
+                self.done += 1
+                wall = data.get("wall_time")
+                extra = " (already finished)" if data.get("skipped") else \
+                    (f" in {_fmt_s(wall)}" if wall is not None else "")
+                self._print(f"[green]✓[/] {name} finished{extra}")
+            elif st in ("failed", "unstable", "lost"):
+                self.failed += 1
+                self._print(f"[red]✗[/] {name} {st}: {data.get('error')}")
+            else:
+                self._print(f"[yellow]•[/] {name} {st}: {data.get('error') or ''}")
+        self._refresh()
+
+    def end(self, result):
+        if self.bar is not None:
+            self._refresh()
+            self.bar.stop()
+
+
+def _executor(jobs, threads, scheduler, dask_local):
+    from .sweep import DaskExecutor, LocalPool, available_cores
+
+    if threads is not None and threads < 0:
+        _fail(f"--threads {threads}: must be >= 0 (0: automatic)")
+    if scheduler is not None and dask_local is not None:
+        _fail("--scheduler and --dask-local exclude each other; give one")
+    if (scheduler is not None or dask_local is not None) and jobs is not None:
+        _fail("--jobs is for the local pool; with Dask the cluster's workers run the runs")
+    if dask_local is not None:
+        if dask_local < 1:
+            _fail(f"--dask-local {dask_local}: must be >= 1 worker")
+        return DaskExecutor(local_workers=dask_local, threads=threads or 0)
+    if scheduler is not None:
+        if "://" not in scheduler and ":" not in scheduler:
+            _fail(f"--scheduler {scheduler}: give the scheduler address, e.g. tcp://host:8786")
+        return DaskExecutor(scheduler=scheduler, threads=threads or 0)
+    jobs = 1 if jobs is None else jobs
+    if jobs < 1:
+        _fail(f"--jobs {jobs}: must be >= 1")
+    ex = LocalPool(jobs=jobs, threads=threads or 0)
+    cores = available_cores()
+    if ex.jobs * ex.threads > cores:
+        _warn(f"{ex.jobs} job(s) x {ex.threads} thread(s) exceeds the {cores} core(s) here; "
+              "runs will compete for cores")
+    return ex
+
+
+def _dry_run(sw, ex):
+    from rich import box
+    from rich.table import Table
+
+    from .sweep import plan_sweep, schedule_makespan
+
+    threads = ex.threads or 1
+    rows = plan_sweep(sw, threads)
+    tab = Table(title=f"sweep {sw.name}: {len(rows)} run(s) in {sw.out}", title_style="bold",
+                box=box.SIMPLE_HEAD)
+    for col in ("run", "state", "particles", "neighbours", "periods", "steps", "particle-steps",
+                "est. time"):
+        tab.add_column(col, justify="left" if col in ("run", "state") else "right",
+                       no_wrap=col != "state")
+    for r in rows:
+        state = r["state"] + (f" ({r['note']})" if r["note"] and r["state"] != "conflict" else "")
+        tab.add_row(r["name"], state, str(r["n_fluid"]), str(r["neighbours"]), f"{r['periods']:g}",
+                    str(r["steps"]), _fmt_n(r["particle_steps"]), _fmt_s(r["seconds"]))
+    console.print(tab)
+    todo = [r for r in rows if r["state"] not in ("finished", "conflict")]
+    total_ps = sum(r["particle_steps"] for r in rows)
+    run_s = sum(r["seconds"] for r in rows)
+    todo_s = sum(r["seconds"] for r in todo)
+    slots = ex.slots or 0
+    console.print(f"cost model: {threads} thread(s) per run, 1.0e6 particle-steps/s on 2 threads at "
+                  "dx/h = 0.5 (44 neighbours), per particle-step ∝ (7 + neighbours); "
+                  "dt = CFL·min(h, 2dx)/(c0 + 0.09·sqrt(gH)·ε/0.1)", highlight=False)
+    line = (f"all {len(rows)} runs: {_fmt_n(total_ps)} particle-steps, {_fmt_s(run_s)} of run time "
+            f"({run_s * threads / 3600:.3g} core-hours)")
+    console.print(line, highlight=False)
+    if slots:
+        console.print(f"to do: {len(todo)} run(s), estimated wall time "
+                      f"{_fmt_s(schedule_makespan([r['seconds'] for r in todo], slots))} "
+                      f"on {slots} parallel run(s) ({ex.describe()})", highlight=False)
+    else:
+        console.print(f"to do: {len(todo)} run(s), {_fmt_s(todo_s)} of run time; wall time "
+                      "depends on the cluster's workers", highlight=False)
+    for r in rows:
+        if r["state"] == "conflict":
+            _warn(f"{r['name']}: {r['note']}")
+    console.print("dry run: nothing was run", highlight=False)
+
+
+def _final_table(result):
+    from rich import box
+    from rich.table import Table
+
+    tab = Table(title=f"sweep {result.sweep.name}", title_style="bold", box=box.SIMPLE_HEAD)
+    for col in ("run", "status", "tries", "particles", "steps", "wall time", "E_k/E_k(0)",
+                "β/β_exact", "error"):
+        tab.add_column(col, justify="left" if col in ("run", "status", "error") else "right",
+                       overflow="fold")
+    for name, r in result.runs.items():
+        st = r["status"]
+        m = r.get("metrics") or {}
+        b = m.get("beta_over_exact")
+        ek = r.get("ek_ratio")
+        tab.add_row(name, f"[{STATUS_STYLE.get(st, '')}]{st}[/]", str(r.get("attempts") or "-"),
+                    str(r.get("n_fluid") or "-"), str(r.get("steps") or "-"),
+                    _fmt_s(r.get("wall_time")), f"{ek:.4f}" if ek is not None else "-",
+                    f"{b:.4f}" if b is not None else "-", (r.get("error") or "")[:300])
+    console.print(tab)
+
+
+def sweep(
+    sweep_file: Path = typer.Argument(..., metavar="SWEEP.yaml", help="sweep file"),
+    dry_run: bool = typer.Option(False, "--dry-run", "-n",
+                                 help="list the runs with particles, steps and estimated cost; run nothing"),
+    jobs: Optional[int] = typer.Option(None, "--jobs", "-j", help="runs at a time in the local pool "
+                                       "(default 1)"),
+    threads: Optional[int] = typer.Option(None, "--threads", "-t", help="numba threads per run "
+                                          "(default: cores / jobs)"),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="run on an existing Dask "
+                                            "cluster, e.g. tcp://host:8786 (shared file system)"),
+    dask_local: Optional[int] = typer.Option(None, "--dask-local", help="start a Dask LocalCluster "
+                                             "of N one-thread workers"),
+    set_: List[str] = typer.Option([], "--set", help="override a case key in every run, "
+                                   "e.g. time.periods=1"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="sweep output directory "
+                                       "(default: the file's out:, else runs/<sweep name>)"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+):
+    """Run every run of a sweep; finished runs are skipped, stopped ones resumed.
+
+    Each run writes OUT/<run name>/run.h5 (the name from the swept parameters); OUT/sweep.json
+    records every run's parameters, status, error and wall time. Exit status 0 when all
+    finished, 1 when some failed, 130 when stopped (rerun the same command to resume).
+    """
+    from .case import CaseError
+    from .sweep import ExecutorError, load_sweep, run_sweep
+
+    _init_consoles()
+    try:
+        sw = load_sweep(sweep_file, set_, out)
+    except CaseError as exc:
+        _fail(str(exc))
+    ex = _executor(jobs, threads, scheduler, dask_local)
+    if dry_run:
+        _dry_run(sw, ex)
+        return
+    if sw.out.exists() and not sw.out.is_dir():
+        _fail(f"{sw.out}: exists and is not a directory")
+    try:
+        sw.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _fail(f"{sw.out}: cannot create ({exc.strerror or exc})")
+    from .cli import StopRequest
+
+    reporter = RichReporter(quiet=quiet)
+    with StopRequest() as stop:
+        try:
+            ex.start()
+        except ExecutorError as exc:
+            _fail(str(exc))
+        try:
+            result = run_sweep(sw, ex, reporter=reporter, stop=stop)
+        except OSError as exc:
+            _fail(f"{sw.out}: cannot write ({exc.strerror or exc})")
+        finally:
+            ex.close()
+    _final_table(result)
+    counts = result.counts()
+    console.print(", ".join(f"{v} {k}" for k, v in sorted(counts.items())) +
+                  f"; manifest {result.manifest_path}; report: sphwave report {sw.out}",
+                  highlight=False, soft_wrap=True)
+    if result.interrupted:
+        err_console.print(f"[yellow]stopped[/]: running runs wrote their checkpoints; resume with: "
+                          f"sphwave sweep {sweep_file}" + "".join(f" --set {s}" for s in set_)
+                          + (f" --out {out}" if out is not None else ""), highlight=False,
+                          soft_wrap=True)
+        raise typer.Exit(130)
+    if not result.ok:
+        raise typer.Exit(1)
+
+
+def report(
+    sweep_dir: Path = typer.Argument(..., metavar="SWEEP_DIR", help="a sweep's output directory"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="report directory "
+                                       "(default: SWEEP_DIR/report)"),
+    fit: str = typer.Option("ek_maxima", "--fit", help="decay fit for β: ek_maxima (SPEC §9 "
+                            "method 1) or em_ripple (method 2)"),
+    no_figures: bool = typer.Option(False, "--no-figures", help="table only"),
+    refresh: bool = typer.Option(False, "--refresh", help="recompute every run's summary"),
+):
+    """Markdown and self-contained HTML report of a sweep: run table, WC2 and RGK figures side by
+    side, convergence of the decay-rate error with H/dx."""
+    from rich import box
+    from rich.table import Table
+
+    from .report import TABLE_COLUMNS, ReportError, build_report, table_rows
+
+    _init_consoles()
+    if out is not None and out.exists() and not out.is_dir():
+        _fail(f"--out {out}: exists and is not a directory")
+    try:
+        with console.status("analysing runs") as status:
+            rep = build_report(sweep_dir, out, fit=fit, figures=not no_figures,
+                               progress=lambda what: status.update(f"analysing {what}"),
+                               refresh=refresh)
+    except ReportError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"cannot write the report ({exc.strerror or exc})")
+    tab = Table(title=f"sweep report (β from the {fit} fit)", title_style="bold",
+                box=box.SIMPLE_HEAD)
+    short = {"viscous W_ν/E_m(0)": "W_ν", "numerical/E_m(0)": "numerical",
+             "vorticity noise N_ω": "N_ω", "particles": "N"}
+    keep = [i for i, c in enumerate(TABLE_COLUMNS) if c not in ("kernel", "Re", "H/dx", "dx/h")]
+    for i in keep:
+        col = TABLE_COLUMNS[i]
+        tab.add_column(short.get(col, col), justify="left" if i < 2 else "right", no_wrap=i == 0)
+    for r, row in zip(rep.rows, table_rows(rep.rows, fit)):
+        row[1] = f"[{STATUS_STYLE.get(r.status, '')}]{row[1]}[/]"
+        tab.add_row(*[row[i] for i in keep])
+    console.print(tab)
+    for s in rep.convergence:
+        if s["order"] is not None:
+            console.print(f"convergence {s['kernel']} Re {s['Re']:g} dx/h {s['dx_h']:.3g}: "
+                          f"|β/β_exact - 1| ~ (H/dx)^-{s['order']:.2f} over H/dx {s['H_dx']}",
+                          highlight=False)
+    console.print(f"markdown: {rep.markdown}", highlight=False, soft_wrap=True)
+    console.print(f"html: {rep.html} ({len(rep.figures)} figures embedded)", highlight=False,
+                  soft_wrap=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `sweep` and `report` to the sphwave app."""
+    app.command("sweep")(sweep)
+    app.command("report")(report)

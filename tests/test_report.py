@@ -1,0 +1,138 @@
+"""The sweep report (issue 4): built from a tiny sweep, it lists every run (an unstable one with
+its error included), shows WC2 and RGK side by side, fits the convergence order over H/dx and
+embeds its figures in a self-contained HTML file."""
+import json
+import os
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from sphcli import report as report_mod
+from sphcli.cli import app
+from sphcli.report import build_report, cached_run_summary, run_summary
+from sphcli.sweep import execute_run, load_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+class Serial:
+    """In-process executor (the executor contract of sphcli.sweep, without processes)."""
+
+    kind = "serial"
+    threads = 0
+    slots = 1
+
+    def describe(self):
+        return "serial (test)"
+
+    def threads_for(self, case):
+        return 1   # tiny lattices: one thread is fastest, and robust on a busy machine
+
+    def run(self, tasks, on_event, stop):
+        import numba
+
+        before = numba.get_num_threads()
+        try:
+            for t in tasks:
+                on_event("start", t["name"], {"attempt": 1})
+                on_event("done", t["name"], execute_run(t))
+        finally:
+            numba.set_num_threads(before)
+
+
+@pytest.fixture(scope="module")
+def tiny_sweep(tmp_path_factory):
+    """WC2 and RGK at H/dx 10 and 14 (1.25 periods), and RGK at CFL 4, which blows up."""
+    tmp = tmp_path_factory.mktemp("report")
+    path = tmp / "s.yaml"
+    path.write_text(f"""
+name: tiny_report
+base: {ROOT / 'cases' / 'smoke.yaml'}
+out: {tmp / 'out'}
+overrides: {{time.periods: 1.25, output.snapshot_every: 0.25}}
+zip:
+  - discretization.kernel: [wendland_c2, renormalized_gaussian, wendland_c2, renormalized_gaussian, renormalized_gaussian]
+    discretization.H_dx: [10, 10, 14, 14, 10]
+    time.cfl: [1.0, 1.0, 1.0, 1.0, 4.0]
+""")
+    sw = load_sweep(path)
+    res = run_sweep(sw, Serial())
+    assert [r["status"] for r in res.runs.values()] == ["finished"] * 4 + ["unstable"], res.runs
+    return sw
+
+
+def test_report_builds_from_a_tiny_sweep_and_contains_every_run(tiny_sweep):
+    rep = build_report(tiny_sweep.out)
+    md = rep.markdown.read_text()
+    html = rep.html.read_text()
+    for r in tiny_sweep.runs:
+        assert f"| {r.name} |" in md and r.name in html
+    for col in ("β/β_L", "β/β_exact", "Re_eff", "viscous W_ν/E_m(0)", "numerical/E_m(0)",
+                "vorticity noise N_ω", "clustering", "wall time", "particles"):
+        assert col in md and col in html
+    unstable = [r for r in rep.rows if r.status == "unstable"]
+    assert len(unstable) == 1 and unstable[0].error
+    assert any("density left the band" in n or "unstable" in n for n in rep.notes)
+    finished = [r for r in rep.rows if r.status == "finished"]
+    for r in finished:     # 1.25 periods: two E_k maxima, a decay rate near the exact one
+        assert 0.5 < r.metric("beta_over_exact", "ek_maxima") < 2.0
+        assert r.metric("Wnu_frac", "ek_maxima") < 0
+
+
+def test_report_shows_the_kernels_side_by_side_and_the_fitted_convergence_order(tiny_sweep):
+    rep = build_report(tiny_sweep.out, out=tiny_sweep.out / "rep2")
+    md = rep.markdown.read_text()
+    assert "| WC2 | RGK |" in md and "### Re 500, H/dx 10, dx/h 0.5" in md
+    assert "![vorticity WC2](figures/vorticity_wendland_c2_Hdx10_cfl1.png)" in md
+    for p in rep.figures:
+        assert p.exists() and p.parent == tiny_sweep.out / "rep2" / "figures"
+    conv = {s["kernel"]: s for s in rep.convergence}
+    assert set(conv) == {"wendland_c2", "renormalized_gaussian"}
+    for s in conv.values():
+        assert s["H_dx"] == [10, 14] and s["order"] is not None
+    assert (tiny_sweep.out / "rep2" / "figures" / "convergence.png") in rep.figures
+    assert "fitted order" in md
+
+
+def test_html_report_is_self_contained(tiny_sweep):
+    rep = build_report(tiny_sweep.out, out=tiny_sweep.out / "rep3", fit="em_ripple")
+    html = rep.html.read_text()
+    n_img = html.count("<img ")
+    assert n_img == len(rep.figures) and n_img >= 11
+    assert html.count("src='data:image/png;base64,") == n_img
+    assert "figures/" not in html
+    assert "class='pair'" in html and "WC2: wendland_c2_Hdx14_cfl1" in html
+    assert "RGK: renormalized_gaussian_Hdx14_cfl1" in html
+
+
+def test_run_summary_is_cached_until_the_run_file_changes(tiny_sweep, monkeypatch):
+    d = tiny_sweep.runs[0].run_dir
+    first = cached_run_summary(d)
+    assert (d / "summary.json").exists()
+    assert first == json.loads(json.dumps(run_summary(d)))
+
+    def boom(_d):
+        raise AssertionError("recomputed")
+
+    monkeypatch.setattr(report_mod, "run_summary", boom)
+    assert cached_run_summary(d) == first
+    st = (d / "run.h5").stat()
+    os.utime(d / "run.h5", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+    with pytest.raises(AssertionError, match="recomputed"):
+        cached_run_summary(d)
+
+
+def test_cli_report_writes_markdown_and_html_and_rejects_a_missing_directory(tiny_sweep, tmp_path):
+    res = runner.invoke(app, ["report", str(tiny_sweep.out), "--out", str(tmp_path / "r"),
+                              "--no-figures"], env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "r" / "report.md").exists() and (tmp_path / "r" / "report.html").exists()
+    assert "markdown:" in res.stdout and "html:" in res.stdout
+    bad = runner.invoke(app, ["report", str(tmp_path / "nope")])
+    assert bad.exit_code == 2
+    err = bad.stderr.strip()
+    assert err.startswith("error:") and len(err.splitlines()) == 1 and "Traceback" not in err
+    bad = runner.invoke(app, ["report", str(tiny_sweep.out), "--fit", "x"])
+    assert bad.exit_code == 2 and "--fit x" in bad.stderr

@@ -1,0 +1,318 @@
+"""Sweeps (issue 4): expansion and names, one-line errors, the dry run, and the executors
+(local spawn pool, Dask LocalCluster) on tiny lattices: same summaries, resume of what was
+unfinished, failures reported without stopping the others, killed workers retried."""
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from sphcli.cli import app
+from sphcli.sweep import (DaskExecutor, LocalPool, SweepError, estimate_run, lattice_neighbours,
+                          load_sweep, read_attempts, read_manifest, run_name, run_sweep,
+                          sweep_from_dict)
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = ROOT / "cases"
+runner = CliRunner()
+
+
+def write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return path
+
+
+# ------------------------------------------------------------------ expansion, names, errors
+
+
+def test_product_of_axes_gives_every_combination_named_by_the_swept_keys():
+    sw = sweep_from_dict({"base": "standing_wave.yaml", "axes": {
+        "physics.Re": [500, 5000],
+        "discretization.kernel": ["wendland_c2", "renormalized_gaussian"],
+        "discretization.H_dx": [50, 100],
+        "discretization.dx_h": [0.5, 0.222]}}, "s.yaml", base_dir=CASES)
+    assert len(sw.runs) == 16
+    names = [r.name for r in sw.runs]
+    assert names[0] == "Re500_wendland_c2_Hdx50_dxh0.5"
+    assert names[1] == "Re500_wendland_c2_Hdx50_dxh0.222"
+    assert names[-1] == "Re5000_renormalized_gaussian_Hdx100_dxh0.222"
+    assert len(set(names)) == 16
+    for r in sw.runs:
+        d = r.case.discretization
+        assert (r.case.physics.Re, d.kernel, d.H_dx, d.dx_h) == tuple(r.params.values())
+        assert r.run_dir == Path("runs/sweep") / r.name
+        assert r.case.time.periods == 3.0          # from the base file
+    combos = {(r.case.physics.Re, r.case.discretization.kernel, r.case.discretization.H_dx,
+               r.case.discretization.dx_h) for r in sw.runs}
+    assert len(combos) == 16
+
+
+def test_zip_groups_move_together_and_multiply_with_the_axes():
+    sw = sweep_from_dict({"axes": {"physics.Re": [500, 5000]},
+                          "zip": [{"discretization.H_dx": [25, 50, 50],
+                                   "discretization.dx_h": [0.5, 0.5, 0.222]}]}, "s.yaml")
+    assert [r.name for r in sw.runs] == [
+        "Re500_Hdx25_dxh0.5", "Re500_Hdx50_dxh0.5", "Re500_Hdx50_dxh0.222",
+        "Re5000_Hdx25_dxh0.5", "Re5000_Hdx50_dxh0.5", "Re5000_Hdx50_dxh0.222"]
+    assert [(r.case.discretization.H_dx, r.case.discretization.dx_h) for r in sw.runs[:3]] == [
+        (25, 0.5), (50, 0.5), (50, 0.222)]
+    assert sw.keys == ["physics.Re", "discretization.H_dx", "discretization.dx_h"]
+    # a single mapping is one zip group
+    one = sweep_from_dict({"zip": {"physics.Re": [1, 2], "time.cfl": [0.5, 1.0]}}, "s.yaml")
+    assert [r.name for r in one.runs] == ["Re1_cfl0.5", "Re2_cfl1"]
+
+
+def test_run_names_are_filesystem_safe_and_distinct():
+    assert run_name({"physics.Re": float("inf"), "discretization.ghost_hydrostatic": False}) == \
+        "Reinf_ghosthydrostaticoff"
+    assert run_name({"physics.epsilon": 1e-05, "physics.L": None}) == "epsilon1e-05_Lnull"
+    assert run_name({"physics.g": 1e20}) == "g1e20" and run_name({"physics.g": 2e3}) == "g2000"
+    assert run_name({"physics.g": 1.5e20}) == "g1.5e20"
+
+
+def test_base_path_is_relative_to_the_sweep_file_and_overrides_reach_every_run(tmp_path, monkeypatch):
+    write(tmp_path / "studies" / "base.yaml", "name: b\ndiscretization: {H_dx: 12}\ntime: {periods: 2}\n")
+    path = write(tmp_path / "studies" / "s.yaml",
+                 "base: base.yaml\noverrides: {time.periods: 0.5}\n"
+                 "axes: {discretization.kernel: [wendland_c2, renormalized_gaussian]}\n")
+    monkeypatch.chdir(tmp_path)
+    sw = load_sweep(path, overrides=["physics.Re=1000"])
+    assert sw.name == "s" and sw.out == Path("runs/s")
+    assert [r.case.discretization.H_dx for r in sw.runs] == [12, 12]
+    assert [r.case.time.periods for r in sw.runs] == [0.5, 0.5]
+    assert [r.case.physics.Re for r in sw.runs] == [1000.0, 1000.0]
+    inline = sweep_from_dict({"name": "inl", "out": "elsewhere", "base": {"physics": {"Re": 50}},
+                              "overrides": ["time.periods=0.25"], "axes": {"time.cfl": [0.5]}},
+                             "s.yaml")
+    assert inline.out == Path("elsewhere") and inline.runs[0].case.physics.Re == 50.0
+    assert inline.runs[0].case.time.periods == 0.25 and inline.runs[0].name == "cfl0.5"
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("axis: {physics.Re: [1]}", "axis: unknown key; did you mean 'axes'?"),
+    ("axes: {physics.Rey: [1]}", "axes.physics.Rey: unknown key; did you mean 'Re'?"),
+    ("axes: {physics.Re: 500}", "must be a list of values"),
+    ("axes: {physics.Re: []}", "the list is empty"),
+    ("axes: {physics.Re: [500, 500]}", "500 is listed twice"),
+    ("zip: [{physics.Re: [1, 2], discretization.H_dx: [10]}]", "different lengths"),
+    ("axes: {physics.Re: [1]}\nzip: [{physics.Re: [2]}]", "a key can be swept only once"),
+    ("overrides: {physics.Re: 1}\naxes: {physics.Re: [2]}", "is swept under axes"),
+    ("axes: {discretization.H_dx: [5, 10]}", "run Hdx5: discretization.H_dx: 5 is not allowed; must be >= 8"),
+    ("base: missing.yaml", "base: "),
+    ("base: {physics: {Re: -1}}", "base.physics.Re: -1 is not allowed"),
+    ("physics: {Re: 1}", "case settings go under base: or overrides:"),
+    ("axes: [1, 2", "malformed YAML"),
+])
+def test_bad_sweep_files_end_in_one_line_errors(tmp_path, text, fragment):
+    path = write(tmp_path / "bad.yaml", text + "\n")
+    with pytest.raises(SweepError) as exc:
+        load_sweep(path)
+    msg = str(exc.value)
+    assert fragment in msg and "\n" not in msg and msg.startswith(str(path))
+
+
+def test_cli_bad_sweep_file_prints_one_error_line_and_exits_2(tmp_path):
+    path = write(tmp_path / "bad.yaml", "axes: {physics.Rey: [1]}\n")
+    res = runner.invoke(app, ["sweep", str(path), "--dry-run"])
+    assert res.exit_code == 2
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("error:") and "Traceback" not in err
+    res = runner.invoke(app, ["sweep", str(CASES / "sweep_tiny.yaml"), "--set", "discretization.kernel=x",
+                              "--dry-run"])
+    assert res.exit_code == 2 and "swept" in res.stderr
+    res = runner.invoke(app, ["sweep", str(CASES / "sweep_tiny.yaml"), "--jobs", "2", "--dask-local", "2"])
+    assert res.exit_code == 2 and len(res.stderr.strip().splitlines()) == 1
+
+
+def test_dry_run_lists_runs_with_particles_steps_and_cost_and_runs_nothing(tmp_path):
+    out = tmp_path / "never"
+    res = runner.invoke(app, ["sweep", str(CASES / "paper_small.yaml"), "--dry-run", "--out", str(out)],
+                        env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    assert not out.exists()
+    text = res.stdout
+    assert "16 run(s)" in text and "dry run: nothing was run" in text
+    assert "Re500_wendland_c2_Hdx100_dxh0.5" in text and "20000" in text
+    assert "estimated wall time" in text and "core-hours" in text
+
+
+def test_cost_estimate_follows_steps_per_period_and_lattice_neighbours():
+    """Steps per period ~ 3.55 c0_factor H_dx / 2 (dt = 2dx/c0 at CFL 1) for both dx/h."""
+    assert lattice_neighbours(0.5) == 44 and lattice_neighbours(2 / 9) == 248
+    for dx_h in (0.5, 0.222):
+        sw = sweep_from_dict({"base": {"discretization": {"H_dx": 50, "dx_h": dx_h},
+                                       "time": {"periods": 5}}}, "s.yaml")
+        est = estimate_run(sw.runs[0].case, threads=2)
+        assert est["steps"] / 5 == pytest.approx(3.55 * 10 * 50 / 2, rel=0.02)
+        assert est["n_fluid"] == 5000
+    fast = estimate_run(sweep_from_dict({"base": {"discretization": {"H_dx": 50}}}, "s").runs[0].case)
+    slow = estimate_run(sweep_from_dict({"base": {"discretization": {"H_dx": 50, "dx_h": 0.222}}},
+                                        "s").runs[0].case)
+    assert fast["seconds"] == pytest.approx(fast["particle_steps"] / 1.0e6)
+    assert slow["seconds"] / fast["seconds"] == pytest.approx(5.0, rel=0.1)
+
+
+# ------------------------------------------------------------------ executors
+
+
+def _physics(entry: dict) -> tuple:
+    m = entry.get("metrics") or {}
+    assert entry["status"] == "finished"
+    return (entry["n_fluid"], entry["steps"], entry["ek_ratio"], m.get("beta_over_exact"),
+            m.get("Re_eff"), m.get("Wnu_frac"), m.get("noise_index"), m.get("clustering"))
+
+
+def test_tiny_sweep_gives_the_same_summaries_on_the_local_pool_and_a_dask_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    sweep = str(CASES / "sweep_tiny.yaml")
+    a = runner.invoke(app, ["sweep", sweep, "--jobs", "2", "--out", str(tmp_path / "local"), "-q"])
+    assert a.exit_code == 0, a.output
+    b = runner.invoke(app, ["sweep", sweep, "--dask-local", "2", "--out", str(tmp_path / "dask"), "-q"])
+    assert b.exit_code == 0, b.output
+    ma, mb = read_manifest(tmp_path / "local"), read_manifest(tmp_path / "dask")
+    assert [r["name"] for r in ma["runs"]] == [r["name"] for r in mb["runs"]]
+    assert len(ma["runs"]) == 4 and ma["all_finished"] and mb["all_finished"]
+    for ra, rb in zip(ma["runs"], mb["runs"]):
+        assert ra["threads"] == rb["threads"] == 1        # 2 jobs x 1 thread on 2 cores
+        assert ra["metrics"]["beta_over_exact"] is not None
+        assert _physics(ra) == pytest.approx(_physics(rb), rel=1e-12)
+        assert (tmp_path / "dask" / rb["name"] / "run.h5").exists()
+
+
+def _stop_after(n: int):
+    calls = [0]
+
+    def stop():
+        calls[0] += 1
+        return calls[0] >= n
+    return stop
+
+
+def test_interrupted_and_failing_runs_rerun_redoing_only_what_was_unfinished(tmp_path):
+    """A finished run is skipped (run.h5 untouched), one stopped part way resumes from its
+    checkpoint, one that could not write retries on the next sweep, an unstable one (CFL 4 at
+    H/dx 10) is reported with its error without stopping the others; the exit code says so."""
+    from sphcli.runfile import open_run
+    from sphcli.solver.driver import RunInterrupted, run_case
+
+    path = write(tmp_path / "s.yaml", f"""
+base: {CASES / 'smoke.yaml'}
+out: {tmp_path / 'out'}
+overrides: {{time.periods: 0.5}}
+zip:
+  - discretization.kernel: [wendland_c2, renormalized_gaussian, wendland_c2, renormalized_gaussian, wendland_c2]
+    discretization.H_dx: [10, 12, 12, 10, 14]
+    time.cfl: [1.0, 1.0, 1.0, 4.0, 1.0]
+""")
+    import numba
+
+    sw = load_sweep(path)
+    done, stopped, new, unstable, blocked = sw.runs
+    assert unstable.name == "renormalized_gaussian_Hdx10_cfl4"
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)   # tiny lattice: one thread is fastest on a busy machine
+    try:
+        run_case(done.case, done.run_dir, case_yaml=done.case_yaml)
+        with pytest.raises(RunInterrupted):
+            run_case(stopped.case, stopped.run_dir, should_stop=_stop_after(20),
+                     case_yaml=stopped.case_yaml)
+    finally:
+        numba.set_num_threads(before)
+    assert open_run(stopped.run_dir).attrs["status"] == "interrupted"
+    write(blocked.run_dir / "snapshots", "a file where the run wants a directory")
+    mtime_done = (done.run_dir / "run.h5").stat().st_mtime_ns
+
+    res = run_sweep(sw, LocalPool(jobs=2, threads=1))
+    r = res.runs
+    assert not res.ok and not res.interrupted
+    assert r[done.name]["status"] == "finished" and r[done.name]["skipped"]
+    assert (done.run_dir / "run.h5").stat().st_mtime_ns == mtime_done
+    assert r[stopped.name]["status"] == "finished" and r[stopped.name]["resumed_from_step"] == 20
+    assert r[new.name]["status"] == "finished" and r[new.name]["resumed_from_step"] == 0
+    assert r[unstable.name]["status"] == "unstable" and "density left the band" in r[unstable.name]["error"]
+    assert r[blocked.name]["status"] == "failed" and "cannot write" in r[blocked.name]["error"]
+    m = read_manifest(sw.out)
+    assert {e["name"]: e["status"] for e in m["runs"]} == {k: v["status"] for k, v in r.items()}
+    assert m["all_finished"] is False and m["counts"] == {"finished": 3, "unstable": 1, "failed": 1}
+
+    (blocked.run_dir / "snapshots").unlink()
+    mtimes = {s.name: (s.run_dir / "run.h5").stat().st_mtime_ns for s in (done, stopped, new)}
+    again = runner.invoke(app, ["sweep", str(path), "--jobs", "2"], env={"COLUMNS": "200"})
+    assert again.exit_code == 1, again.output
+    m = read_manifest(sw.out)
+    st = {e["name"]: e for e in m["runs"]}
+    for s in (done, stopped, new):
+        assert st[s.name]["status"] == "finished" and st[s.name]["skipped"]
+        assert (s.run_dir / "run.h5").stat().st_mtime_ns == mtimes[s.name]
+    assert st[blocked.name]["status"] == "finished" and not st[blocked.name]["skipped"]
+    assert st[unstable.name]["status"] == "unstable" and st[unstable.name]["error"]
+    assert len(read_attempts(unstable.run_dir)) == 2 and len(read_attempts(done.run_dir)) == 0
+
+
+class Killer(threading.Thread):
+    """SIGKILLs the process of each new attempt at the given run directories, `times` times each."""
+
+    def __init__(self, targets: dict):
+        super().__init__(daemon=True)
+        self.targets = {Path(k): v for k, v in targets.items()}
+        self.killed: dict[Path, list] = {k: [] for k in self.targets}
+        self.halt = threading.Event()
+
+    def run(self):
+        seen = set()
+        while not self.halt.is_set():
+            for d, times in self.targets.items():
+                for rec in read_attempts(d):
+                    key = (d, rec["pid"], rec["time"])
+                    if key in seen:
+                        continue
+                    seen.add(key)
+                    if len(self.killed[d]) < times and rec["pid"] != os.getpid():
+                        try:
+                            os.kill(rec["pid"], signal.SIGKILL)
+                            self.killed[d].append(rec["pid"])
+                        except ProcessLookupError:
+                            pass
+            time.sleep(0.02)
+
+
+def test_a_killed_local_worker_is_retried_once_and_a_second_death_is_reported(tmp_path):
+    sw = load_sweep(CASES / "sweep_tiny.yaml", out=tmp_path / "out")
+    once, twice = sw.runs[0], sw.runs[3]
+    killer = Killer({once.run_dir: 1, twice.run_dir: 2})
+    killer.start()
+    try:
+        res = run_sweep(sw, LocalPool(jobs=2, threads=1))
+    finally:
+        killer.halt.set()
+    assert len(killer.killed[once.run_dir]) == 1 and len(killer.killed[twice.run_dir]) == 2
+    r = res.runs
+    assert r[once.name]["status"] == "finished" and r[once.name]["attempts"] == 2
+    assert "signal 9" in r[once.name]["retried"]
+    assert r[twice.name]["status"] == "lost" and "gave up after 2 attempts" in r[twice.name]["error"]
+    for s in sw.runs[1:3]:
+        assert r[s.name]["status"] == "finished" and r[s.name]["attempts"] == 1
+    assert not res.ok
+
+
+def test_a_dask_worker_killed_during_a_tiny_sweep_the_sweep_completes(tmp_path):
+    pytest.importorskip("distributed")
+    sw = load_sweep(CASES / "sweep_tiny.yaml", out=tmp_path / "out")
+    victim = sw.runs[0]
+    killer = Killer({victim.run_dir: 1})
+    ex = DaskExecutor(local_workers=2)
+    ex.start()
+    killer.start()
+    try:
+        res = run_sweep(sw, ex)
+    finally:
+        killer.halt.set()
+        ex.close()
+    assert len(killer.killed[victim.run_dir]) == 1
+    assert res.ok, res.runs
+    assert res.runs[victim.name]["attempts"] == 2 and res.runs[victim.name].get("retried")
+    assert all(res.runs[s.name]["attempts"] == 1 for s in sw.runs[1:])
