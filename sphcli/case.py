@@ -433,22 +433,27 @@ def case_from_yaml_text(text: str, where: str = "<case>", overrides: Iterable[st
     return case_from_dict(_parse_yaml(text, where), overrides)
 
 
-def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Read a YAML case file, apply 'key=value' overrides and validate."""
+def read_text_file(path: str | Path, what: str = "case file", error=CaseError) -> str:
+    """Read a UTF-8 text file; every problem is `error` with a one-line message."""
     where = str(path)
     try:
         raw = Path(path).read_bytes()
     except FileNotFoundError:
-        raise CaseError(f"{where}: no such file") from None
+        raise error(f"{where}: no such file") from None
     except IsADirectoryError:
-        raise CaseError(f"{where}: is a directory, not a case file") from None
+        raise error(f"{where}: is a directory, not a {what}") from None
     except (OSError, ValueError) as exc:
-        raise CaseError(f"{where}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+        raise error(f"{where}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise CaseError(f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})") from None
-    return case_from_yaml_text(text, where, overrides)
+        raise error(f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
+                    f"{exc.start})") from None
+
+
+def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
+    """Read a YAML case file, apply 'key=value' overrides and validate."""
+    return case_from_yaml_text(read_text_file(path), str(path), overrides)
 
 
 def case_to_yaml(case: Case) -> str:

@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Optional
 
 from .case import NAME_PATTERN, Case, CaseError, _parse_override, _parse_yaml, _show, case_from_dict, \
-    case_to_yaml, load_case, set_key
+    case_to_yaml, load_case, read_text_file, set_key
 
 SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out")
 MANIFEST_FILE = "sweep.json"
@@ -360,19 +360,7 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path 
     """Read and expand a sweep file; every problem is a SweepError with a one-line message."""
     where = str(path)
     p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise SweepError(f"{where}: no such file") from None
-    except IsADirectoryError:
-        raise SweepError(f"{where}: is a directory, not a sweep file") from None
-    except (OSError, ValueError) as exc:
-        raise SweepError(f"{where}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise SweepError(f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
-                         f"{exc.start})") from None
+    text = read_text_file(p, "sweep file", SweepError)
     try:
         d = _parse_yaml(text, where)
     except CaseError as exc:
