@@ -31,6 +31,8 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/throughput.py
+	$(BIN)/python benchmarks/throughput.py --H-dx 25 400 --dx-h 0.5 --threads 2
+	$(BIN)/python benchmarks/startup_memory.py
 
 bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers.py

@@ -214,16 +214,14 @@ def _preflight_warnings(case) -> list[str]:
     return out
 
 
-def _register_optional():
-    for module in ("cli_analysis", "cli_sweep"):
-        try:
-            mod = __import__(f"sphcli.{module}", fromlist=["register"])
-        except ImportError:
-            continue
-        mod.register(app)
+def _register_subcommands():
+    from . import cli_analysis, cli_sweep
+
+    cli_analysis.register(app)
+    cli_sweep.register(app)
 
 
-_register_optional()
+_register_subcommands()
 
 
 def main():  # pragma: no cover
