@@ -30,3 +30,11 @@ def internal_energy(rho, rho0, c0, eos, gamma):
         return b * ((rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0)) / ((gamma - 1.0) * rho0 ** gamma)
                     + 1.0 / rho - 1.0 / rho0)
     return c0 * c0 * (math.log(rho / rho0) + rho0 / rho - 1.0)
+
+
+@nb.njit(cache=True, parallel=True)
+def update_pressure_and_volume(n, RHO, P, VOL, m, rho0, c0, eos, gamma):
+    """p_i = p(rho_i) and V_i = m_i/rho_i for the n fluid particles (no temporaries)."""
+    for i in nb.prange(n):
+        P[i] = pressure(RHO[i], rho0, c0, eos, gamma)
+        VOL[i] = m[i] / RHO[i]

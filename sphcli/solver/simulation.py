@@ -14,6 +14,7 @@ import numpy as np
 
 from . import diagnostics as diag
 from .constants import SolverConstants, constants_from_case, time_step
+from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity, update_ghosts
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
@@ -119,11 +120,11 @@ class Simulation:
 
     def _update_ghosts(self):
         c = self.c
-        diag.compute_pressure(self.n, self.RHO, self.P, c.rho0, c.c0, c.eos, c.gamma)
+        update_pressure_and_volume(self.n, self.RHO, self.P, self.VOL, self.m, c.rho0, c.c0, c.eos,
+                                   c.gamma)
         update_ghosts(self.X, self.Y, self.U, self.V, self.P, self.RHO, self.VOL, self.m, self.n,
                       self.n_ghost, self.parent, self.kind, c.L, c.H, c.rho0, c.g, c.c0, c.eos,
                       c.gamma, c.ghost_hydrostatic)
-        self.VOL[:self.n] = self.m[:self.n] / self.RHO[:self.n]
 
     # -- right-hand side --------------------------------------------------------------------
     def evaluate(self):
