@@ -9,6 +9,7 @@ value and what is allowed.
 from __future__ import annotations
 
 import difflib
+import re
 import math
 from pathlib import Path
 from typing import Any, Iterable, Literal, Optional
@@ -359,6 +360,8 @@ def _parse_override(text: Any) -> tuple[str, Any]:
         value = yaml.safe_load(raw)
     except Exception as exc:
         raise CaseError(f"override {_show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
+    if isinstance(value, str) and re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+", value.strip()):
+        value = float(value)  # YAML 1.1 reads 1e-4 as a string; on the command line it is a number
     return key, value
 
 

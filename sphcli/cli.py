@@ -9,6 +9,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
@@ -23,7 +24,8 @@ def _root():
 
 def fail(message: str, code: int = 2):
     """Print one line `error: ...` to stderr and exit with `code`."""
-    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True,
+                      emoji=False)
     raise typer.Exit(code)
 
 
@@ -133,7 +135,7 @@ def run(
     _set_threads(threads or case.solver.threads)
     warn = _preflight_warnings(case)
     for w in warn:
-        err_console.print(f"[yellow]warning:[/] {w}", highlight=False)
+        err_console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, emoji=False)
 
     vtu = None
     if case.output.vtu:
@@ -180,6 +182,11 @@ def run(
             if bar is not None:
                 bar.stop()
             fail(str(exc))
+        except MemoryError:
+            if bar is not None:
+                bar.stop()
+            fail(f"{case.name}: not enough memory for {case.n_fluid} particles with h = "
+                 f"{case.h:.3g} ({case.discretization.dx_h=}); use a larger dx_h or a smaller H_dx")
         except OSError as exc:
             if bar is not None:
                 bar.stop()
@@ -200,8 +207,12 @@ def _preflight_warnings(case) -> list[str]:
     steps = case.t_end / dt
     if steps > 5e6:
         out.append(f"about {steps:.2g} time steps (dt = {dt:.3g} s); this run will take very long")
+    from .solver.ghosts import ghost_capacity
+
     r = (2.0 * c.h + c.skin) / c.dx
-    mem = case.n_fluid * (4 * 3.14159 * r * r * 1.3 + 400)
+    n_all = case.n_fluid + ghost_capacity(case.nx, case.ny, r)
+    stride = min(3.14159 * r * r * 1.3 + 16, n_all)        # as Simulation allocates it
+    mem = case.n_fluid * (4 * stride + 600)
     try:
         import os
 

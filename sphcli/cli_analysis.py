@@ -13,6 +13,7 @@ from typing import List, Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 console = Console()
 err_console = Console(stderr=True)
@@ -21,13 +22,16 @@ FIG_FORMATS = ("png", "pdf", "svg")
 
 
 def _fail(message: str, code: int = 2):
-    """One line `error: ...` on stderr, then exit `code`."""
-    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    """One line `error: ...` on stderr, then exit `code`. The message is printed as it is
+    (paths and user values may hold `[...]`, which rich would read as markup)."""
+    err_console.print(f"[bold red]error:[/] {escape(str(message))}", highlight=False,
+                      soft_wrap=True, emoji=False)
     raise typer.Exit(code)
 
 
 def _warn(message: str):
-    err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False,
+                      soft_wrap=True, emoji=False)
 
 
 def _user_errors():
@@ -36,6 +40,16 @@ def _user_errors():
     from .runfile import RunFileError
 
     return (RunFileError, AnalysisError)
+
+
+# what h5py raises when run.h5 cannot take the stored analysis (read-only, full disk, or a
+# damaged /analysis group); the analysis result is still printed
+_STORE_ERRORS = (OSError, ValueError, KeyError, TypeError, RuntimeError)
+
+
+def _why(exc: BaseException) -> str:
+    text = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+    return text.strip().splitlines()[0][:200] if text.strip() else type(exc).__name__
 
 
 def _open(path: Path):
@@ -71,7 +85,7 @@ def _select_snapshots(run, at: List[str]) -> list[int]:
     """Snapshot indices for --at values: periods (e.g. 1, 2.5), 'last' or 'all'; default last."""
     idx = run.snapshot_index()
     if not idx:
-        _fail(f"{run.file}: holds no readable snapshots")
+        _fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
     if not at:
         return [idx[-1][0]]
     out: list[int] = []
@@ -98,6 +112,15 @@ def _select_snapshots(run, at: List[str]) -> list[int]:
             seen.add(i)
             uniq.append(i)
     return uniq
+
+
+def _unreadable_note(run) -> str:
+    bad = run.unreadable_snapshots()
+    if not bad:
+        return ""
+    path, why = next(iter(bad.items()))
+    more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+    return f" ({path} is unreadable: {why}{more})"
 
 
 def _clean(o):
@@ -268,8 +291,8 @@ def vorticity(
         if not uncorrected:
             try:
                 stored = store_vorticity(run, res)
-            except OSError as exc:
-                _warn(f"{run.file}: vorticity not stored ({exc.strerror or exc})")
+            except _STORE_ERRORS as exc:
+                _warn(f"{run.file}: vorticity not stored ({_why(exc)})")
         if d is not None:
             from .analysis.plots import plot_vorticity
 
@@ -346,9 +369,9 @@ def rdf(
             _fail(str(exc))
         try:
             res["stored"] = store_rdf(run, res)
-        except OSError as exc:
+        except _STORE_ERRORS as exc:
             res["stored"] = None
-            _warn(f"{run.file}: rdf not stored ({exc.strerror or exc})")
+            _warn(f"{run.file}: rdf not stored ({_why(exc)})")
         if d is not None:
             from .analysis.plots import plot_rdf
 
@@ -470,7 +493,10 @@ def export(
     run = _open(run_path)
     indices = _select_snapshots(run, at) if at else None
     if indices is None and not run.snapshot_index():
-        _fail(f"{run.file}: holds no readable snapshots")
+        _fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
+    if indices is None:
+        for path, why in run.unreadable_snapshots().items():
+            _warn(f"{path}: unreadable snapshot skipped ({why})")
     d = _out_dir(out, run.dir / VTU_DIR)
     try:
         res = export_run(run.dir, d, indices=indices)

@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
+from rich.markup import escape
 from rich.console import Console
 
 console = Console()
@@ -25,12 +26,14 @@ def _init_consoles():
 
 
 def _fail(message: str, code: int = 2):
-    err_console.print(f"[bold red]error:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True,
+                      emoji=False)
     raise typer.Exit(code)
 
 
 def _warn(message: str):
-    err_console.print(f"[yellow]warning:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True,
+                      emoji=False)
 
 
 def _fmt_s(s) -> str:
@@ -71,7 +74,8 @@ class RichReporter:
                       + f"; {executor.describe()}", highlight=False)
         for e in entries:
             if e["status"] == "failed":
-                console.print(f"[red]✗[/] {e['name']}: {e['error']}", highlight=False, soft_wrap=True)
+                console.print(f"[red]✗[/] {escape(e['name'])}: {escape(str(e['error']))}",
+                              highlight=False, soft_wrap=True, emoji=False)
         if self.quiet or not todo:
             return
         self.bar = Progress(TextColumn("[bold]sweep"), BarColumn(),
@@ -102,7 +106,7 @@ class RichReporter:
             self.frac[name] = float(data.get("fraction") or 0.0)
         elif kind == "retry":
             self.running.discard(name)
-            self._print(f"[yellow]↻[/] {name}: {data.get('reason')}; retrying "
+            self._print(f"[yellow]↻[/] {escape(name)}: {escape(str(data.get('reason')))}; retrying "
                         f"(attempt {data.get('attempt')})")
         elif kind == "done":
             self.running.discard(name)
@@ -114,12 +118,12 @@ class RichReporter:
                 wall = data.get("wall_time")
                 extra = " (already finished)" if data.get("skipped") else \
                     (f" in {_fmt_s(wall)}" if wall is not None else "")
-                self._print(f"[green]✓[/] {name} finished{extra}")
+                self._print(f"[green]✓[/] {escape(name)} finished{extra}")
             elif st in ("failed", "unstable", "lost"):
                 self.failed += 1
-                self._print(f"[red]✗[/] {name} {st}: {data.get('error')}")
+                self._print(f"[red]✗[/] {escape(name)} {st}: {escape(str(data.get('error')))}")
             else:
-                self._print(f"[yellow]•[/] {name} {st}: {data.get('error') or ''}")
+                self._print(f"[yellow]•[/] {escape(name)} {st}: {escape(str(data.get('error') or ''))}")
         self._refresh()
 
     def end(self, result):

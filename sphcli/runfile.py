@@ -162,6 +162,24 @@ class RunWriter:
 
 
 # ---------------------------------------------------------------------------------------------
+LAST_GOOD_INDEX = 999999      # the snapshot an unstable run writes ("last good state")
+REQUIRED_ENERGY_KEYS = ("t", "Ek", "Em")
+
+
+def _reason(exc: BaseException) -> str:
+    """First line of an exception's message (h5py's are long), or its type name."""
+    text = str(exc).strip()
+    if isinstance(exc, KeyError) and exc.args:   # h5py: a message; a dict: the bare key
+        key = str(exc.args[0])
+        text = key if " " in key else f"missing {key!r}"
+    line = text.splitlines()[0] if text else type(exc).__name__
+    return line if len(line) <= 200 else line[:197] + "..."
+
+
+def _numeric_1d(obj) -> bool:
+    return isinstance(obj, h5py.Dataset) and obj.ndim == 1 and obj.dtype.kind in "fiub"
+
+
 class Run:
     """Read access to a run directory (or its run.h5); raises RunFileError with one line."""
 
@@ -173,22 +191,51 @@ class Run:
         self.dir = self.file.parent
         if not self.file.exists():
             raise RunFileError(f"{path}: not a sphwave run directory (no {RUN_FILE})")
+        if self.file.is_dir():
+            raise RunFileError(f"{self.file}: is a directory, not a sphwave run file")
         try:
             with h5py.File(self.file, "r") as f:
                 if "case" not in f.attrs or "energy" not in f:
                     raise RunFileError(f"{self.file}: not a sphwave run file (no case or energy)")
                 self.attrs = {k: (v.decode() if isinstance(v, bytes) else v)
                               for k, v in f.attrs.items()}
-                self.energy = {k: f["energy"][k][()] for k in f["energy"]}
-                self._snap_names = sorted(f["snapshots"]) if "snapshots" in f else []
+                self.energy = self._read_energy(f)
+                snaps = f.get("snapshots")
+                if snaps is not None and not isinstance(snaps, h5py.Group):
+                    raise RunFileError(f"{self.file}: damaged run file (/snapshots is not a group)")
+                self._snap_names = sorted(snaps) if snaps is not None else []
         except RunFileError:
             raise
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
             raise RunFileError(f"{self.file}: not a readable sphwave run file "
-                               f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
-        self.case_yaml = str(self.attrs["case"])
+                               f"({_reason(exc)})") from None
+        if not isinstance(self.attrs["case"], str):
+            raise RunFileError(f"{self.file}: damaged run file (the case attribute is not text)")
+        self.case_yaml = self.attrs["case"]
         self._case = None
         self._snap_meta = None
+        self._snap_bad: dict[str, str] = {}   # snapshot name -> why it cannot be read
+
+    def _read_energy(self, f) -> dict:
+        """/energy as 1-D float arrays of one length; RunFileError naming what is damaged."""
+        g = f["energy"]
+        if not isinstance(g, h5py.Group):
+            raise RunFileError(f"{self.file}: damaged run file (/energy is not a group)")
+        missing = [k for k in REQUIRED_ENERGY_KEYS if k not in g]
+        if missing:
+            raise RunFileError(f"{self.file}: damaged run file (/energy lacks {', '.join(missing)})")
+        out = {}
+        for k in g:
+            if not _numeric_1d(g[k]):
+                raise RunFileError(f"{self.file}: damaged run file (/energy/{k} is not a 1-D "
+                                   "numeric series)")
+            out[k] = g[k][()]
+        n = out["t"].size
+        bad = [k for k, v in out.items() if v.size != n]
+        if bad:
+            raise RunFileError(f"{self.file}: damaged run file (/energy/{bad[0]} has "
+                               f"{out[bad[0]].size} values, /energy/t has {n})")
+        return out
 
     @property
     def case(self):
@@ -201,46 +248,85 @@ class Run:
                 raise RunFileError(f"{self.file}: embedded case is invalid ({exc})") from None
         return self._case
 
+    def _snapshot_path(self, name: str) -> Path:
+        return self.dir / "snapshots" / f"{name}.h5"
+
     def snapshot_index(self) -> list[tuple[int, float, int]]:
-        """(index, t, step) of every readable snapshot."""
+        """(index, t, step) of every readable snapshot; the others are in `unreadable_snapshots`."""
         if self._snap_meta is None:
             meta = []
             for name in self._snap_names:
-                path = self.dir / "snapshots" / f"{name}.h5"
+                if not (len(name) == 6 and name.isdigit() and name.isascii()):
+                    self._snap_bad[name] = "not a snapshot name (NNNNNN)"
+                    continue
+                path = self._snapshot_path(name)
                 try:
                     with h5py.File(path, "r") as f:
                         a = f["snapshot"].attrs
-                        meta.append((int(name), float(a["t"]), int(a["step"])))
-                except (OSError, KeyError):
+                        t, step = float(a["t"]), int(a["step"])
+                except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+                    self._snap_bad[name] = _reason(exc)
                     continue
+                meta.append((int(name), t, step))
             self._snap_meta = meta
         return self._snap_meta
+
+    def unreadable_snapshots(self) -> dict[str, str]:
+        """{path of the snapshot file: why it cannot be read} for the snapshots run.h5 lists."""
+        self.snapshot_index()
+        return {str(self._snapshot_path(n if n.isprintable() else
+                                        n.encode("unicode_escape").decode("ascii"))): why
+                for n, why in self._snap_bad.items()}
 
     def snapshot_times(self) -> np.ndarray:
         return np.array([t for _, t, _ in self.snapshot_index()])
 
     def snapshot(self, index: int) -> dict:
-        path = self.dir / "snapshots" / f"{snapshot_name(index)}.h5"
+        path = self._snapshot_path(snapshot_name(index))
         try:
             with h5py.File(path, "r") as f:
                 g = f["snapshot"]
+                missing = [k for k in SNAPSHOT_KEYS if k not in g]
+                if missing:
+                    raise RunFileError(f"{path}: snapshot damaged (lacks {', '.join(missing)})")
+                for k in SNAPSHOT_KEYS:
+                    if not _numeric_1d(g[k]):
+                        raise RunFileError(f"{path}: snapshot damaged (/snapshot/{k} is not a "
+                                           "1-D numeric array)")
                 out = {k: g[k][()] for k in SNAPSHOT_KEYS}
                 out["t"] = float(g.attrs["t"])
                 out["step"] = int(g.attrs["step"])
-                return out
-        except (OSError, KeyError) as exc:
-            raise RunFileError(f"{path}: snapshot unreadable ({type(exc).__name__})") from None
+        except RunFileError:
+            raise
+        except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+            raise RunFileError(f"{path}: snapshot unreadable ({_reason(exc)})") from None
+        sizes = {k: out[k].size for k in SNAPSHOT_KEYS}
+        if len(set(sizes.values())) > 1:
+            shown = ", ".join(f"{k} {n}" for k, n in sizes.items())
+            raise RunFileError(f"{path}: snapshot damaged (arrays of different lengths: {shown})")
+        return out
 
     def snapshot_at(self, periods: float, tol: float = 1e-6) -> int:
         """Index of the snapshot at `periods` wave periods; error listing those that exist."""
         T = self.case.period
         idx = self.snapshot_index()
+
+        def near(p):
+            return abs(p - periods) <= tol * max(1.0, abs(periods)) + 1e-9
+
         for i, t, _ in idx:
-            if abs(t / T - periods) <= tol * max(1.0, abs(periods)) + 1e-9:
+            if near(t / T):
                 return i
+        # a listed snapshot that cannot be read: snapshot i is written at i * snapshot_every
+        every = self.case.output.snapshot_every
+        for name, why in self._snap_bad.items():
+            if name.isdigit() and int(name) != LAST_GOOD_INDEX and near(int(name) * every):
+                raise RunFileError(f"{self._snapshot_path(name)}: the snapshot at {periods:g} "
+                                   f"periods is unreadable ({why})")
         have = ", ".join(f"{t / T:g}" for _, t, _ in idx) or "none"
+        bad = f"; unreadable: {', '.join(self.unreadable_snapshots())}" if self._snap_bad else ""
         raise RunFileError(f"{self.file}: no snapshot at {periods:g} periods; "
-                           f"snapshots exist at {have} periods")
+                           f"snapshots exist at {have} periods{bad}")
 
     def checkpoint(self) -> dict | None:
         path = self.dir / CHECKPOINT_FILE
@@ -254,8 +340,8 @@ class Run:
                              w_visc=float(g.attrs["w_visc"]))
                 attrs = {k: g.attrs[k] for k in g.attrs if k not in ("t", "step", "w_visc")}
                 return dict(state=state, attrs=attrs)
-        except (OSError, KeyError) as exc:
-            raise RunFileError(f"{path}: checkpoint unreadable ({type(exc).__name__})") from None
+        except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+            raise RunFileError(f"{path}: checkpoint unreadable ({_reason(exc)})") from None
 
 
 def open_run(path) -> Run:

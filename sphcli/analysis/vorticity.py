@@ -208,13 +208,15 @@ def stored_vorticity(run_file) -> dict[int, np.ndarray]:
     try:
         with h5py.File(run_file, "r") as f:
             g = f.get("analysis/vorticity")
-            if g is None:
+            if not isinstance(g, h5py.Group):   # none stored, or a damaged /analysis
                 return out
             for name in g:
                 try:
-                    out[int(name)] = g[name][()]
-                except ValueError:
+                    d = g[name]
+                    if isinstance(d, h5py.Dataset) and d.ndim == 1 and d.dtype.kind in "fiu":
+                        out[int(name)] = d[()]
+                except (ValueError, KeyError, TypeError, OSError):
                     continue
-    except OSError:
+    except (OSError, ValueError, KeyError, TypeError):
         return out
     return out

@@ -67,6 +67,7 @@ def prepare_run_dir(run_dir: Path, case_yaml: str, resume: bool, overwrite: bool
         for p in (run_dir / RUN_FILE, run_dir / CHECKPOINT_FILE):
             p.unlink(missing_ok=True)
         shutil.rmtree(run_dir / "snapshots", ignore_errors=True)
+        shutil.rmtree(run_dir / "vtu", ignore_errors=True)
     return "new"
 
 
@@ -181,7 +182,8 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
     ek = writer.energy["Ek"]
     return RunSummary(run_dir=run_dir, n_fluid=sim.n, steps=sim.step, t_end=sim.t,
                       wall_time=wall, rhs_evaluations=sim.rhs_evaluations - evals_before,
-                      pair_interactions=pairs_total, ek_ratio=ek[-1] / ek[0],
+                      pair_interactions=pairs_total,
+                      ek_ratio=ek[-1] / ek[0] if ek[0] > 0 else float("nan"),
                       resumed_from_step=start_step, extra=dict(clustering_index=clustering))
 
 

@@ -68,7 +68,7 @@ def update_ghosts(X, Y, U, V, P, RHO, VOL, m, n, n_ghost, parent, kind, L, H, rh
 def ghost_capacity(nx: int, ny: int, band_cells: float) -> int:
     """Generous upper bound on the number of ghosts for an nx-by-ny lattice."""
     b = int(np.ceil(band_cells)) + 2
-    return 2 * ny * b + nx * b + 2 * b * b + 64
+    return min(2 * ny * b + nx * b + 2 * b * b, 3 * nx * ny) + 64   # at most 3 ghosts a particle
 
 
 def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, int]:

@@ -50,7 +50,7 @@ class Simulation:
         self.acc = np.zeros((5, n))
         self.xb = np.zeros(n)
         self.yb = np.zeros(n)
-        self.nbr = np.zeros((n, self._initial_stride()), np.int32)
+        self.nbr = np.zeros((n, min(self._initial_stride(), cap)), np.int32)
         if self.symmetric:
             import numba
 
