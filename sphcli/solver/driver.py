@@ -189,14 +189,10 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
 
 def _write_last_good(sim: Simulation, writer: RunWriter):
     """Store the state at the start of the failed step as snapshot 999999 ('last good')."""
-    n = sim.n
-    b = sim.base
-    import numpy as np
+    from .eos import pressure_of_density
 
-    from .eos import pressure
-
-    c = sim.c
-    p = np.array([pressure(r, c.rho0, c.c0, c.eos, c.gamma) for r in b[4]])
+    n, b, c = sim.n, sim.base, sim.c
+    p = pressure_of_density(b[4].copy(), c.rho0, c.c0, c.eos, c.gamma)
     fields = dict(x=b[0].copy(), y=b[1].copy(), u=b[2].copy(), v=b[3].copy(), rho=b[4].copy(),
                   p=p, m=sim.m[:n].copy())
     try:

@@ -5,7 +5,7 @@ import numpy as np
 
 from .. import theory
 from .constants import SolverConstants
-from .eos import density
+from .eos import density_of_pressure
 
 
 def lattice_positions(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
@@ -23,6 +23,6 @@ def initial_state(case, c: SolverConstants) -> dict[str, np.ndarray]:
     p = case.physics
     u, v = theory.initial_velocity(x, y, p.epsilon, p.H, p.g, c.L)
     p_hydro = -c.rho0 * c.g * y
-    rho = np.array([density(pi, c.rho0, c.c0, c.eos, c.gamma) for pi in p_hydro])
+    rho = density_of_pressure(p_hydro, c.rho0, c.c0, c.eos, c.gamma)
     m = rho * c.dx * c.dx
     return dict(x=x, y=y, u=np.asarray(u, float), v=np.asarray(v, float), rho=rho, m=m)
