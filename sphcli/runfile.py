@@ -68,6 +68,44 @@ def write_atomically(path: Path, fill) -> None:
     _fsync_dir(path.parent)
 
 
+def update_atomically(path: Path, modify) -> None:
+    """Apply `modify(h5file)` to a copy of `path`, fsync, and rename the copy over `path`."""
+    import shutil
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "a") as f:
+            modify(f)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def store_analysis(run_file: Path, name: str, data, attrs: dict) -> str:
+    """Store an analysis result at `name` in run.h5 (a dataset, or a group of datasets when
+    `data` is a dict), replacing what was there; crash-safe like every other write."""
+    def modify(f):
+        if name in f:
+            del f[name]
+        if isinstance(data, dict):
+            obj = f.create_group(name)
+            for k, v in data.items():
+                obj.create_dataset(k, data=v)
+        else:
+            obj = f.create_dataset(name, data=data)
+        for k, v in attrs.items():
+            obj.attrs[k] = v
+
+    update_atomically(run_file, modify)
+    return name
+
+
 class RunWriter:
     """Accumulates the energy series in memory and rewrites run.h5 atomically on `flush`."""
 

@@ -112,17 +112,9 @@ def analyze_rdf(run, index: int, all_particles: bool = False, dq: float = 0.01) 
 
 def store_rdf(run, result: dict) -> str:
     """Write q and rho_r to run.h5 /analysis/rdf/NNNNNN (attrs t, clustering, samples)."""
-    import h5py
+    from ..runfile import snapshot_name, store_analysis
 
-    from ..runfile import snapshot_name
-
-    name = f"analysis/rdf/{snapshot_name(result['index'])}"
-    with h5py.File(run.file, "a") as f:
-        if name in f:
-            del f[name]
-        g = f.create_group(name)
-        g.create_dataset("q", data=result["q"])
-        g.create_dataset("rho_r", data=result["rho_r"])
-        for k in ("t", "clustering", "n_samples", "all_particles", "dq"):
-            g.attrs[k] = result[k]
-    return name
+    return store_analysis(run.file, f"analysis/rdf/{snapshot_name(result['index'])}",
+                          {"q": result["q"], "rho_r": result["rho_r"]},
+                          {k: result[k] for k in ("t", "clustering", "n_samples",
+                                                  "all_particles", "dq")})

@@ -182,22 +182,14 @@ def analyze_vorticity(run, index: int, corrected: bool = True) -> dict:
 
 def store_vorticity(run, result: dict) -> str:
     """Write omega (1/s) to run.h5 /analysis/vorticity/NNNNNN with t, step and noise attrs."""
-    import h5py
+    from ..runfile import snapshot_name, store_analysis
 
-    from ..runfile import snapshot_name
-
-    name = f"analysis/vorticity/{snapshot_name(result['index'])}"
-    with h5py.File(run.file, "a") as f:
-        if name in f:
-            del f[name]
-        d = f.create_dataset(name, data=np.asarray(result["omega"], dtype=np.float64))
-        d.attrs["t"] = result["t"]
-        d.attrs["step"] = result["step"]
-        d.attrs["method"] = "first-order corrected SPH gradient with ghosts (SPEC §7)"
-        for k in ("noise_index", "bulk_index", "bulk_rms", "surface_max", "P_ratio"):
-            if k in result:
-                d.attrs[k] = result[k]
-    return name
+    attrs = dict(t=result["t"], step=result["step"],
+                 method="first-order corrected SPH gradient with ghosts (SPEC §7)")
+    attrs.update({k: result[k] for k in ("noise_index", "bulk_index", "bulk_rms", "surface_max",
+                                         "P_ratio") if k in result})
+    return store_analysis(run.file, f"analysis/vorticity/{snapshot_name(result['index'])}",
+                          np.asarray(result["omega"], dtype=np.float64), attrs)
 
 
 def stored_vorticity(run_file) -> dict[int, np.ndarray]:
