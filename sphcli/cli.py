@@ -182,6 +182,11 @@ def run(
             if bar is not None:
                 bar.stop()
             fail(str(exc))
+        except KeyboardInterrupt:
+            if bar is not None:
+                bar.stop()
+            fail(f"stopped at once (second interrupt); {run_dir}/checkpoint.h5 holds the last "
+                 "checkpoint, --resume continues from it", code=130)
         except MemoryError:
             if bar is not None:
                 bar.stop()
