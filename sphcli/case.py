@@ -27,15 +27,7 @@ KERNEL_NAMES = (
     "gaussian",
 )
 
-KernelName = Literal[
-    "wendland_c2",
-    "renormalized_gaussian",
-    "cubic_spline",
-    "quintic_spline",
-    "wendland_c4",
-    "wendland_c6",
-    "gaussian",
-]
+KernelName = Literal[KERNEL_NAMES]  # Literal of a tuple = Literal of its members
 
 NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
 MAX_L_OVER_H = 1000.0  # longest tank allowed, in depths

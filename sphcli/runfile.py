@@ -52,13 +52,13 @@ def _fsync_dir(path: Path):
         os.close(fd)
 
 
-def write_atomically(path: Path, fill) -> None:
-    """Create `path` through `fill(h5file)` on a temporary file, fsync, then rename over `path`."""
+def _replace_through_temporary(path: Path, build) -> None:
+    """`build(tmp)` writes the new content to a temporary file beside `path`; it is fsynced and
+    renamed over `path` (the temporary is removed on any failure, `path` left as it was)."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        with h5py.File(tmp, "w") as f:
-            fill(f)
+        build(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -66,25 +66,27 @@ def write_atomically(path: Path, fill) -> None:
         tmp.unlink(missing_ok=True)
         raise
     _fsync_dir(path.parent)
+
+
+def write_atomically(path: Path, fill) -> None:
+    """Create `path` through `fill(h5file)` on a temporary file, fsync, then rename over `path`."""
+    def build(tmp):
+        with h5py.File(tmp, "w") as f:
+            fill(f)
+
+    _replace_through_temporary(path, build)
 
 
 def update_atomically(path: Path, modify) -> None:
     """Apply `modify(h5file)` to a copy of `path`, fsync, and rename the copy over `path`."""
     import shutil
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
+    def build(tmp):
         shutil.copyfile(path, tmp)
         with h5py.File(tmp, "a") as f:
             modify(f)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
+
+    _replace_through_temporary(path, build)
 
 
 def store_analysis(run_file: Path, name: str, data, attrs: dict) -> str:
