@@ -20,11 +20,14 @@ from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
 
-def measure(H_dx: int, dx_h: float, threads: int, steps: int, repeats: int, kernel: str) -> dict:
+def measure(H_dx: int, dx_h: float, threads: int, steps: int, repeats: int, kernel: str,
+            scheme: str = "symmetric", skin: float = 0.1) -> dict:
     numba.set_num_threads(threads)
     case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
                                                   f"discretization.dx_h={dx_h}",
-                                                  f"discretization.kernel={kernel}"])
+                                                  f"discretization.kernel={kernel}",
+                                                  f"solver.pair_scheme={scheme}",
+                                                  f"solver.neighbour_skin={skin}"])
     sim = Simulation(case)
     for _ in range(2):                       # warm-up (and JIT on first use)
         sim.advance(sim.stable_dt())
@@ -54,9 +57,14 @@ def main():
     ap.add_argument("--kernel", default="wendland_c2")
     ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~2e6 particle-evaluations)")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--scheme", default="symmetric", choices=["symmetric", "gather"],
+                    help="pair loop: symmetric (default) or gather (the straightforward one)")
+    ap.add_argument("--skin", type=float, default=0.1,
+                    help="Verlet skin / h; 0 rebuilds the list at every stage")
     a = ap.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
-          f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}")
+          f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
+          f"pair loop {a.scheme}, skin {a.skin} h")
     print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
           "particle-steps/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -65,7 +73,7 @@ def main():
             for th in a.threads:
                 n = 2 * H_dx * H_dx
                 steps = a.steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
-                r = measure(H_dx, dx_h, th, steps, a.repeats, a.kernel)
+                r = measure(H_dx, dx_h, th, steps, a.repeats, a.kernel, a.scheme, a.skin)
                 print(f"| {H_dx} | {dx_h} | {th} | {r['n']} | {r['neighbours']:.1f} | "
                       f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
                       f"{r['period_s']:.3g} |", flush=True)

@@ -15,21 +15,6 @@ from .constants import VISC_MORRIS
 K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (SPEC §5.1)
 
 
-@nb.njit(cache=True, inline="always")
-def pair_terms(kid, inv_h, sigma_h4, eta2, viscous_term, rx, ry, r2, uij, vij):
-    """One pair's kernel gradient grad_i W_ij = f r_ij = (gx, gy) and viscous vector (wx, wy),
-    both before the factor V_j: Monaghan pi_ij grad_i W_ij (SPEC §5) or Morris et al. 1997
-    (r_ij . grad_i W_ij) u_ij / (r^2 + eta^2). (gx, gy) is antisymmetric, so is (wx, wy)."""
-    f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h)
-    gx = f * rx
-    gy = f * ry
-    if viscous_term == VISC_MORRIS:
-        w = f * r2 / (r2 + eta2)
-        return f, gx, gy, w * uij, w * vij
-    pij = (uij * rx + vij * ry) / (r2 + eta2)
-    return f, gx, gy, pij * gx, pij * gy
-
-
 @nb.njit(cache=True, parallel=True, fastmath=False)
 def evaluate_rhs(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4, rho0, c0, g,
                  nu, viscous_term, delta, drho, du, dv, visc_power):
@@ -55,19 +40,25 @@ def evaluate_rhs(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4
             if r2 >= r2_support:
                 continue
             npair += 1
+            f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h) * VOL[j]
+            gx = f * rx       # grad_i W_ij V_j
+            gy = f * ry
             uij = ui - U[j]
             vij = vi - V[j]
-            f, gx, gy, wx, wy = pair_terms(kid, inv_h, sigma_h4, eta2, viscous_term, rx, ry, r2,
-                                           uij, vij)
-            vj = VOL[j]
-            cont += (uij * gx + vij * gy) * vj   # = -(u_j - u_i) . grad W V_j
-            ps = (pi_ + P[j]) * vj
+            cont += uij * gx + vij * gy          # = -(u_j - u_i) . grad W V_j
+            ps = pi_ + P[j]
             ax_p -= ps * gx
             ay_p -= ps * gy
-            ax_v += wx * vj
-            ay_v += wy * vj
+            if viscous_term == VISC_MORRIS:
+                w = f * r2 / (r2 + eta2)         # Morris et al. 1997: (r.grad W) u_ij/(r^2+eta^2)
+                ax_v += w * uij
+                ay_v += w * vij
+            else:
+                pij = (uij * rx + vij * ry) / (r2 + eta2)
+                ax_v += pij * gx
+                ay_v += pij * gy
             if delta > 0.0:
-                diff += 2.0 * (RHO[j] - rhoi) * f * vj  # Molteni & Colagrossi 2009: psi_ij.grad W V_j
+                diff += 2.0 * (RHO[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
         inv_rho = 1.0 / rhoi
         visc_coef = (2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN) * nu * rho0 * inv_rho
         axv = visc_coef * ax_v
@@ -85,6 +76,9 @@ def _accumulate_pairs_once(X, Y, U, V, P, RHO, VOL, n, nbr, nbr_count, kid, h, s
                            viscous_term, delta, bounds, acc):
     """Each pair of the half list once, applied to both particles (Newton's third law form of
     the sums in `evaluate_rhs`). Chunk c owns the buffer acc[c] (race-free, deterministic).
+
+    The pair arithmetic repeats evaluate_rhs's on purpose: sharing it through an inlined
+    function returning a tuple measured 9 % slower (benchmarks/throughput.py, H/dx 100).
 
     acc[c] rows: 0 sum u_ij.gradW V, 1-2 -sum (p_i+p_j) gradW V, 3-4 viscous sum, 5 diffusion sum.
     """
@@ -106,12 +100,21 @@ def _accumulate_pairs_once(X, Y, U, V, P, RHO, VOL, n, nbr, nbr_count, kid, h, s
                 if r2 >= r2_support:
                     continue
                 npair += 2 if j < n else 1        # directed interactions, as in evaluate_rhs
+                f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h)
+                gx = f * rx                       # grad_i W_ij = -grad_j W_ji
+                gy = f * ry
                 uij = ui - U[j]
                 vij = vi - V[j]
-                f, gx, gy, wx, wy = pair_terms(kid, inv_h, sigma_h4, eta2, viscous_term, rx, ry,
-                                               r2, uij, vij)
                 s = uij * gx + vij * gy           # symmetric in (i, j)
                 ps = pi_ + P[j]
+                if viscous_term == VISC_MORRIS:
+                    w = f * r2 / (r2 + eta2)
+                    wx = w * uij                  # antisymmetric
+                    wy = w * vij
+                else:
+                    pij = (uij * rx + vij * ry) / (r2 + eta2)
+                    wx = pij * gx
+                    wy = pij * gy
                 d = 2.0 * (RHO[j] - rhoi) * f if delta > 0.0 else 0.0
                 vj = VOL[j]
                 a[0, i] += s * vj
