@@ -379,7 +379,8 @@ def exact_ek_ratio(
 ):
     """E_k(t)/E_k(0) of the exact linear viscous solution (SPEC §3.3)."""
     t = np.asarray(t, dtype=float)
-    Ek, _ = linear_reference(np.append(t.ravel(), 0.0), Re, epsilon, H, g, L, N)
+    amplitude = epsilon if epsilon > 0 else 1.0   # linear: the ratio does not depend on epsilon
+    Ek, _ = linear_reference(np.append(t.ravel(), 0.0), Re, amplitude, H, g, L, N)
     return (Ek[:-1] / Ek[-1]).reshape(t.shape)
 
 
