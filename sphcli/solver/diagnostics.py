@@ -4,7 +4,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .eos import internal_energy, pressure
+from .eos import internal_energy
 
 # health codes
 HEALTHY, NOT_FINITE, LEFT_TANK, DENSITY_BAND = 0, 1, 2, 3
@@ -26,12 +26,6 @@ def energies(n, X, Y, U, V, RHO, m, y_init, g, rho0, c0, eos, gamma):
         ep += g * m[i] * (Y[i] - y_init[i])
         ec += m[i] * internal_energy(RHO[i], rho0, c0, eos, gamma)
     return ek, ep, ec
-
-
-@nb.njit(cache=True, parallel=True)
-def compute_pressure(n, RHO, P, rho0, c0, eos, gamma):
-    for i in nb.prange(n):
-        P[i] = pressure(RHO[i], rho0, c0, eos, gamma)
 
 
 @nb.njit(cache=True)

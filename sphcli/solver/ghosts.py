@@ -79,7 +79,7 @@ def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, in
     (default 2h) of a wall, built exactly as the solver builds them.
     """
     from .constants import constants_from_case
-    from .diagnostics import compute_pressure
+    from .eos import update_pressure_and_volume
 
     c = constants_from_case(case)
     band = 2.0 * c.h if band is None else band
@@ -93,12 +93,12 @@ def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, in
     arr = {k: np.zeros(n + g) for k in ("x", "y", "u", "v", "rho", "p", "vol", "m")}
     for k in ("x", "y", "u", "v", "rho", "m"):
         arr[k][:n] = fields[k]
-    compute_pressure(n, arr["rho"], arr["p"], c.rho0, c.c0, c.eos, c.gamma)
+    update_pressure_and_volume(n, arr["rho"], arr["p"], arr["vol"], arr["m"], c.rho0, c.c0, c.eos,
+                               c.gamma)
     update_ghosts(arr["x"], arr["y"], arr["u"], arr["v"], arr["p"], arr["rho"], arr["vol"],
                   arr["m"], n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos,
                   c.gamma, c.ghost_hydrostatic)
     arr["m"][n:] = arr["m"][parent[:g]]
-    arr["vol"][:n] = arr["m"][:n] / arr["rho"][:n]
     arr["parent"] = np.concatenate([np.arange(n), parent[:g]])
     arr["kind"] = np.concatenate([np.full(n, -1), kind[:g]])
     return arr, n

@@ -202,8 +202,8 @@ class Simulation:
     def fluid(self) -> dict[str, np.ndarray]:
         """Copies of the fluid particle fields."""
         n = self.n
-        diag.compute_pressure(n, self.RHO, self.P, self.c.rho0, self.c.c0, self.c.eos,
-                              self.c.gamma)
+        update_pressure_and_volume(n, self.RHO, self.P, self.VOL, self.m, self.c.rho0, self.c.c0,
+                                   self.c.eos, self.c.gamma)
         return dict(x=self.X[:n].copy(), y=self.Y[:n].copy(), u=self.U[:n].copy(),
                     v=self.V[:n].copy(), rho=self.RHO[:n].copy(), p=self.P[:n].copy(),
                     m=self.m[:n].copy())
