@@ -25,8 +25,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar, newton
 
 __all__ = [
     "wavenumber",
@@ -174,6 +172,8 @@ def exact_root(Re: float, H: float, g: float, L: float | None = None) -> complex
     if nu == 0.0:
         return complex(0.0, w)
     s0 = complex(-2.0 * nu * k * k, w)
+    from scipy.optimize import newton   # imported here: scipy costs a run ~36 MiB
+
     root = newton(lambda s: dispersion_residual(s, nu, k, H, g), s0, tol=1e-14 * w, maxiter=200)
     root = complex(root)
     residual_scale = g * k  # size of the terms in the residual, omega^2 / tanh(kH)
@@ -305,6 +305,8 @@ class LinearSystem:
             Z = (np.exp(np.outer(t, lam)) * c) @ V.T
             return Z.real
         if method == "radau":
+            from scipy.integrate import solve_ivp   # imported here: scipy costs a run ~36 MiB
+
             order = np.argsort(t)
             ts = t[order]
             sol = solve_ivp(
@@ -396,6 +398,8 @@ def exact_ek_maxima(
 
     def neg_ratio(tt):
         return -float(exact_ek_ratio(tt, Re, epsilon, H, g, L, N))
+
+    from scipy.optimize import minimize_scalar
 
     times, values = [], []
     for n in range(1, n_max + 1):

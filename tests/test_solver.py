@@ -106,6 +106,7 @@ def test_optimised_path_gives_the_trajectories_of_the_straightforward_one(kernel
     fast = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel))
     plain = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel,
                                  solver__neighbour_skin=0, solver__pair_scheme="gather"))
+    x0, ek0 = fast.X[:fast.n].copy(), fast.energies()["Ek"]
     for _ in range(100):
         dt = fast.stable_dt()
         fast.advance(dt)
@@ -116,6 +117,9 @@ def test_optimised_path_gives_the_trajectories_of_the_straightforward_one(kernel
     for arr, tol in (("X", 1e-12), ("Y", 1e-12), ("U", 1e-11), ("V", 1e-11), ("RHO", 1e-9)):
         np.testing.assert_allclose(getattr(fast, arr)[:n], getattr(plain, arr)[:n], rtol=0, atol=tol)
     assert fast.w_visc == pytest.approx(plain.w_visc, rel=1e-10)
+    # and both really moved: 100 steps ~ 0.28 T, the surface sways by ~0.02 H
+    assert np.abs(fast.X[:n] - x0).max() > 5e-3
+    assert fast.energies()["Ek"] < 0.8 * ek0
 
 
 def test_checkpoint_restore_continues_bit_for_bit():

@@ -61,7 +61,7 @@ def check_health(n, X, Y, U, V, RHO, L, H, rho0, band):
 
 
 @nb.njit(cache=True)
-def close_pair_fraction(n, X, Y, nbr, nbr_count, support, close):
+def close_pair_fraction(n, X, Y, nbr_start, nbr, support, close):
     """Share of the fluid-fluid pairs within `support` that are closer than `close`
     (clustering / pairing-instability indicator; 0 on an undisturbed lattice with close < dx)."""
     total = 0
@@ -69,8 +69,8 @@ def close_pair_fraction(n, X, Y, nbr, nbr_count, support, close):
     c2 = close * close
     s2 = support * support
     for i in range(n):
-        for k in range(nbr_count[i]):
-            j = nbr[i, k]
+        for k in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr[k]
             if j >= n:
                 continue
             dx = X[i] - X[j]

@@ -123,13 +123,13 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
         writer.add_energy(e)
 
     def write_snapshot(index):
-        fields = sim.fluid()
+        fields = sim.fluid(copy=False)     # written out before the next step
         writer.add_snapshot(index, sim.t, sim.step, fields)
         if vtu_export is not None:
             vtu_export(run_dir, index, sim.t, fields)
 
     def checkpoint(elapsed):
-        writer.write_checkpoint(sim.state_dict(), dict(ec0=ec0, next_snap=next_snap,
+        writer.write_checkpoint(sim.state_dict(copy=False), dict(ec0=ec0, next_snap=next_snap,
                                                        wall_time=wall_before + elapsed))
 
     if mode == "new":

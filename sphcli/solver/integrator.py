@@ -7,8 +7,14 @@ import numba as nb
 
 
 @nb.njit(cache=True, parallel=True)
-def rk4_stage(n, X, Y, U, V, RHO, du, dv, drho, base, acc, w_acc, dt_stage, first):
-    """One intermediate RK4 stage. base/acc are (5, n) arrays in the order x, y, u, v, rho."""
+def rk4_stage(n, F, du, dv, drho, base, acc, w_acc, dt_stage, first):
+    """One intermediate RK4 stage on the rows x, y, u, v, rho of F (sphcli.solver.rhs.FIELDS).
+    base/acc are (5, n) arrays in the same order."""
+    X = F[0]   # one view per statement: `X, Y = F[0], F[1]` loses the writes inside a
+    Y = F[1]   # prange loop (numba 0.68 parfors pass a tuple of views by value, cf. numba#5342)
+    U = F[2]
+    V = F[3]
+    RHO = F[4]
     for i in nb.prange(n):
         k0, k1, k2, k3, k4 = U[i], V[i], du[i], dv[i], drho[i]
         if first:
@@ -31,8 +37,13 @@ def rk4_stage(n, X, Y, U, V, RHO, du, dv, drho, base, acc, w_acc, dt_stage, firs
 
 
 @nb.njit(cache=True, parallel=True)
-def rk4_final(n, X, Y, U, V, RHO, du, dv, drho, base, acc, dt):
+def rk4_final(n, F, du, dv, drho, base, acc, dt):
     """Last stage: z = z_base + dt/6 (k1 + 2 k2 + 2 k3 + k4)."""
+    X = F[0]   # one view per statement (see rk4_stage)
+    Y = F[1]
+    U = F[2]
+    V = F[3]
+    RHO = F[4]
     s = dt / 6.0
     for i in nb.prange(n):
         X[i] = base[0, i] + s * (acc[0, i] + U[i])
@@ -43,7 +54,12 @@ def rk4_final(n, X, Y, U, V, RHO, du, dv, drho, base, acc, dt):
 
 
 @nb.njit(cache=True, parallel=True)
-def save_base(n, X, Y, U, V, RHO, base):
+def save_base(n, F, base):
+    X = F[0]   # one view per statement (see rk4_stage)
+    Y = F[1]
+    U = F[2]
+    V = F[3]
+    RHO = F[4]
     for i in nb.prange(n):
         base[0, i] = X[i]
         base[1, i] = Y[i]

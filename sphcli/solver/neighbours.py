@@ -1,4 +1,8 @@
-"""Cell-linked-list neighbour search producing a fixed-stride Verlet list (radius 2h + skin)."""
+"""Cell-linked-list neighbour search producing a compressed (CSR) Verlet list (radius 2h + skin).
+
+The list of fluid particle i is nbr[nbr_start[i]:nbr_start[i + 1]]. It is built in two passes
+(count, then fill), so it takes exactly 4 bytes per stored pair and no per-particle slack.
+"""
 import numba as nb
 import numpy as np
 
@@ -8,7 +12,7 @@ def bin_particles(X, Y, n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
     """Counting sort of particles into square cells; cell_start has ncx*ncy + 1 entries."""
     ncell = ncx * ncy
     cell_start[:] = 0
-    cid = np.empty(n_all, np.int64)
+    cid = np.empty(n_all, np.int32)
     for j in range(n_all):
         cx = min(max(int((X[j] - x_lo) / cell), 0), ncx - 1)
         cy = min(max(int((Y[j] - y_lo) / cell), 0), ncy - 1)
@@ -23,36 +27,78 @@ def bin_particles(X, Y, n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
         fill[c] += 1
 
 
-@nb.njit(cache=True, parallel=True)
-def build_verlet_list(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius,
-                      nbr, nbr_count, half):
-    """For each fluid particle i < n, every other particle within `radius`; return the largest count.
+@nb.njit(cache=True, inline="always")
+def _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, half, out, pos,
+          write):
+    """Neighbours of fluid particle i in the 3x3 cells around it; written to out[pos:] if
+    `write`; returns their number. With `half`, a fluid pair (i, j) belongs to min(i, j)."""
+    xi, yi = X[i], Y[i]
+    cx = min(max(int((xi - x_lo) / cell), 0), ncx - 1)
+    cy = min(max(int((yi - y_lo) / cell), 0), ncy - 1)
+    c = 0
+    for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+        for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+            cc = jx + ncx * jy
+            for s in range(cell_start[cc], cell_start[cc + 1]):
+                j = cell_items[s]
+                if j == i or (half and j < i):
+                    continue
+                dx = xi - X[j]
+                dy = yi - Y[j]
+                if dx * dx + dy * dy < r2max:
+                    if write:
+                        out[pos + c] = j
+                    c += 1
+    return c
 
-    With `half`, a fluid pair (i, j) is stored once, under min(i, j); ghosts (j >= n) are always
+
+@nb.njit(cache=True, parallel=True)
+def count_neighbours(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius, half,
+                     nbr_start):
+    """Fill nbr_start (n + 1 offsets) for the neighbours within `radius`; return the total.
+
+    With `half`, a fluid pair is stored once, under min(i, j); ghosts (j >= n) are always
     stored under their fluid partner (the list for the symmetric pair loop).
-    If a particle has more neighbours than nbr.shape[1] the count is still returned in full
-    so that the caller can grow the list and rebuild.
     """
     r2max = radius * radius
-    kmax = nbr.shape[1]
     for i in nb.prange(n):
-        xi, yi = X[i], Y[i]
-        cx = min(max(int((xi - x_lo) / cell), 0), ncx - 1)
-        cy = min(max(int((yi - y_lo) / cell), 0), ncy - 1)
-        c = 0
-        for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-            for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
-                cc = jx + ncx * jy
-                for s in range(cell_start[cc], cell_start[cc + 1]):
-                    j = cell_items[s]
-                    if j == i or (half and j < i):
-                        continue
-                    dx = xi - X[j]
-                    dy = yi - Y[j]
-                    if dx * dx + dy * dy < r2max:
-                        if c < kmax:
-                            nbr[i, c] = j
-                        c += 1
-        nbr_count[i] = c
-    return nbr_count[:n].max()
+        nbr_start[i + 1] = _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items,
+                                 r2max, half, nbr_start, 0, False)
+    nbr_start[0] = 0
+    for i in range(n):
+        nbr_start[i + 1] += nbr_start[i]
+    return nbr_start[n]
 
+
+@nb.njit(cache=True, parallel=True)
+def fill_neighbours(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius, half,
+                    nbr_start, nbr):
+    """Second pass of the build: the neighbour indices, in the slots `count_neighbours` made."""
+    r2max = radius * radius
+    for i in nb.prange(n):
+        _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, half, nbr,
+              nbr_start[i], True)
+
+
+def balanced_bounds(nbr_start: np.ndarray, chunks: int) -> np.ndarray:
+    """Split [0, n) into `chunks` contiguous ranges holding about the same number of stored
+    pairs, so that each thread of the pair loop gets the same work (near the walls a particle
+    also carries its ghost pairs)."""
+    n = nbr_start.size - 1
+    targets = np.linspace(0, nbr_start[n], chunks + 1)
+    bounds = np.searchsorted(nbr_start, targets).astype(np.int64)
+    bounds[0], bounds[-1] = 0, n
+    return np.maximum.accumulate(np.minimum(bounds, n))
+
+
+@nb.njit(cache=True, parallel=True)
+def chunk_reach(n, nbr_start, nbr, bounds, reach):
+    """reach[c] = 1 + the largest fluid index that chunk c's pairs touch (at least its own end):
+    the pair loop's chunk c writes only to particles in [bounds[c], reach[c])."""
+    for c in nb.prange(bounds.size - 1):
+        hi = bounds[c + 1]
+        for k in range(nbr_start[bounds[c]], nbr_start[bounds[c + 1]]):
+            j = nbr[k]
+            if j < n and j + 1 > hi:
+                hi = j + 1
+        reach[c] = hi

@@ -1,30 +1,65 @@
-"""Right-hand side of the weakly-compressible SPH equations (SPEC §5), one gather loop.
+"""Right-hand side of the weakly-compressible SPH equations (SPEC §5).
 
     continuity  drho_i/dt = -rho_i sum_j (u_j - u_i) . grad_i W_ij V_j
     momentum    du_i/dt   = -(1/rho_i) sum_j (p_i + p_j) grad_i W_ij V_j + g
                             + K nu (rho0/rho_i) sum_j pi_ij grad_i W_ij V_j      (Monaghan, K = 8)
                 pi_ij     = (u_ij . r_ij) / (|r_ij|^2 + eta^2),  eta^2 = 0.01 h^2
 Sums run over fluid and ghost neighbours (INSEAN forms, PySPH MomentumEquationDeltaSPH /
-LaminarViscosityDeltaSPH). The viscous power m_i u_i . a_visc,i is returned per particle.
+LaminarViscosityDeltaSPH).
+
+Particle fields are the rows of one array F (FIELDS below), fluid in [0, n), ghosts after.
+Two pair loops give the same sums to round-off:
+  * `gather_rhs`: each particle sums over all its neighbours (full list): the straightforward
+    reference;
+  * `symmetric_rhs`: each pair once, applied to both particles (half list, Newton's third law),
+    race-free and deterministic: thread chunk c writes only its own slice of a buffer.
+Both return the viscous power P_nu = sum_i m_i u_i . a_visc,i (SPEC §9) with the pair count.
 """
 import numba as nb
 
 from ..kernels import grad_factor
 from .constants import VISC_MORRIS
+from .eos import update_pressure_and_volume
+from .ghosts import update_ghosts
 
 K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (SPEC §5.1)
+FIELDS = ("x", "y", "u", "v", "rho", "p", "vol", "m")
+X, Y, U, V, RHO, P, VOL, M = range(8)
+
+
+@nb.njit(cache=True, inline="always")
+def _viscous_factor(viscous_term, nu, rho0):
+    """K nu rho0: Monaghan K = 8 (SPEC §5.1); Morris et al. 1997 form 2 nu rho0."""
+    return (2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN) * nu * rho0
+
+
+@nb.njit(cache=True)
+def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hydrostatic):
+    """p_i and V_i of the fluid from rho_i, then every ghost from its parent (SPEC §6)."""
+    update_pressure_and_volume(n, F[RHO], F[P], F[VOL], F[M], rho0, c0, eos, gamma)
+    update_ghosts(F[X], F[Y], F[U], F[V], F[P], F[RHO], F[VOL], F[M], n, n_ghost, parent, kind,
+                  L, H, rho0, g, c0, eos, gamma, hydrostatic)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def evaluate_rhs(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4, rho0, c0, g,
-                 nu, viscous_term, delta, drho, du, dv, visc_power):
-    """Fill drho, du, dv and visc_power for the n fluid particles; return the pair count (r < 2h)."""
+def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
+               drho, du, dv, visc_power):
+    """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu)."""
+    Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
+    Ya = F[Y]
+    Ua = F[U]
+    Va = F[V]
+    Pa = F[P]
+    RHOa = F[RHO]
+    VOLa = F[VOL]
+    Ma = F[M]
     r2_support = 4.0 * h * h
     eta2 = 0.01 * h * h
     inv_h = 1.0 / h
+    kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = 0
     for i in nb.prange(n):
-        xi, yi, ui, vi, pi_, rhoi = X[i], Y[i], U[i], V[i], P[i], RHO[i]
+        xi, yi, ui, vi, pi_, rhoi = Xa[i], Ya[i], Ua[i], Va[i], Pa[i], RHOa[i]
         cont = 0.0
         ax_p = 0.0
         ay_p = 0.0
@@ -32,21 +67,21 @@ def evaluate_rhs(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4
         ay_v = 0.0
         diff = 0.0
         npair = 0
-        for kk in range(nbr_count[i]):
-            j = nbr[i, kk]
-            rx = xi - X[j]
-            ry = yi - Y[j]
+        for kk in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr[kk]
+            rx = xi - Xa[j]
+            ry = yi - Ya[j]
             r2 = rx * rx + ry * ry
             if r2 >= r2_support:
                 continue
             npair += 1
-            f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h) * VOL[j]
+            f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h) * VOLa[j]
             gx = f * rx       # grad_i W_ij V_j
             gy = f * ry
-            uij = ui - U[j]
-            vij = vi - V[j]
+            uij = ui - Ua[j]
+            vij = vi - Va[j]
             cont += uij * gx + vij * gy          # = -(u_j - u_i) . grad W V_j
-            ps = pi_ + P[j]
+            ps = pi_ + Pa[j]
             ax_p -= ps * gx
             ay_p -= ps * gy
             if viscous_term == VISC_MORRIS:
@@ -58,55 +93,66 @@ def evaluate_rhs(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4
                 ax_v += pij * gx
                 ay_v += pij * gy
             if delta > 0.0:
-                diff += 2.0 * (RHO[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
+                diff += 2.0 * (RHOa[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
         inv_rho = 1.0 / rhoi
-        visc_coef = (2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN) * nu * rho0 * inv_rho
-        axv = visc_coef * ax_v
-        ayv = visc_coef * ay_v
+        axv = kvisc * inv_rho * ax_v
+        ayv = kvisc * inv_rho * ay_v
         drho[i] = rhoi * cont - delta * h * c0 * diff
         du[i] = ax_p * inv_rho + axv
         dv[i] = ay_p * inv_rho + ayv - g
-        visc_power[i] = m[i] * (ui * axv + vi * ayv)
+        visc_power[i] = Ma[i] * (ui * axv + vi * ayv)
         pairs += npair
-    return pairs
+    return pairs, visc_power[:n].sum()
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def _accumulate_pairs_once(X, Y, U, V, P, RHO, VOL, n, nbr, nbr_count, kid, h, sigma_h4,
-                           viscous_term, delta, bounds, acc):
+def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term, delta,
+                           bounds, offsets, buf, power_chunk):
     """Each pair of the half list once, applied to both particles (Newton's third law form of
-    the sums in `evaluate_rhs`). Chunk c owns the buffer acc[c] (race-free, deterministic).
+    the sums in `gather_rhs`). Chunk c owns buf[offsets[c]:offsets[c + 1]], which holds the
+    particles [bounds[c], bounds[c] + its length) that its pairs touch, one row per particle.
 
-    The pair arithmetic repeats evaluate_rhs's on purpose: sharing it through an inlined
+    The pair arithmetic repeats gather_rhs's on purpose: sharing it through an inlined
     function returning a tuple measured 9 % slower (benchmarks/throughput.py, H/dx 100).
 
-    acc[c] rows: 0 sum u_ij.gradW V, 1-2 -sum (p_i+p_j) gradW V, 3-4 viscous sum, 5 diffusion sum.
+    buf columns: 0 sum u_ij.gradW V, 1-2 sum [-(p_i+p_j) gradW + K nu rho0 pi_ij gradW] V
+    (pressure and viscous force together), 3 diffusion sum (only with delta > 0).
+    The viscous power of a fluid pair is K nu rho0 V_i V_j pi_ij u_ij.gradW (both particles'
+    m u . a_visc together, since m_i/rho_i = V_i); of a ghost pair, the fluid particle's alone.
     """
+    Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
+    Ya = F[Y]
+    Ua = F[U]
+    Va = F[V]
+    Pa = F[P]
+    RHOa = F[RHO]
+    VOLa = F[VOL]
     r2_support = 4.0 * h * h
     eta2 = 0.01 * h * h
     inv_h = 1.0 / h
     pairs = 0
     for c in nb.prange(bounds.size - 1):
-        a = acc[c]
-        a[:, :] = 0.0
+        lo, o = bounds[c], offsets[c]
+        buf[o:offsets[c + 1], :] = 0.0
         npair = 0
-        for i in range(bounds[c], bounds[c + 1]):
-            xi, yi, ui, vi, pi_, rhoi, voli = X[i], Y[i], U[i], V[i], P[i], RHO[i], VOL[i]
-            for kk in range(nbr_count[i]):
-                j = nbr[i, kk]
-                rx = xi - X[j]
-                ry = yi - Y[j]
+        power = 0.0
+        for i in range(lo, bounds[c + 1]):
+            xi, yi, ui, vi, pi_, rhoi, voli = Xa[i], Ya[i], Ua[i], Va[i], Pa[i], RHOa[i], VOLa[i]
+            ii = o + i - lo
+            for kk in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr[kk]
+                rx = xi - Xa[j]
+                ry = yi - Ya[j]
                 r2 = rx * rx + ry * ry
                 if r2 >= r2_support:
                     continue
-                npair += 2 if j < n else 1        # directed interactions, as in evaluate_rhs
                 f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h)
                 gx = f * rx                       # grad_i W_ij = -grad_j W_ji
                 gy = f * ry
-                uij = ui - U[j]
-                vij = vi - V[j]
+                uij = ui - Ua[j]
+                vij = vi - Va[j]
                 s = uij * gx + vij * gy           # symmetric in (i, j)
-                ps = pi_ + P[j]
+                ps = pi_ + Pa[j]
                 if viscous_term == VISC_MORRIS:
                     w = f * r2 / (r2 + eta2)
                     wx = w * uij                  # antisymmetric
@@ -115,56 +161,60 @@ def _accumulate_pairs_once(X, Y, U, V, P, RHO, VOL, n, nbr, nbr_count, kid, h, s
                     pij = (uij * rx + vij * ry) / (r2 + eta2)
                     wx = pij * gx
                     wy = pij * gy
-                d = 2.0 * (RHO[j] - rhoi) * f if delta > 0.0 else 0.0
-                vj = VOL[j]
-                a[0, i] += s * vj
-                a[1, i] -= ps * gx * vj
-                a[2, i] -= ps * gy * vj
-                a[3, i] += wx * vj
-                a[4, i] += wy * vj
-                a[5, i] += d * vj
+                fx = kvisc * wx - ps * gx         # antisymmetric: +to i, -to j
+                fy = kvisc * wy - ps * gy
+                vj = VOLa[j]
+                buf[ii, 0] += s * vj
+                buf[ii, 1] += fx * vj
+                buf[ii, 2] += fy * vj
+                if delta > 0.0:
+                    d = 2.0 * (RHOa[j] - rhoi) * f
+                    buf[ii, 3] += d * vj
                 if j < n:
-                    a[0, j] += s * voli
-                    a[1, j] += ps * gx * voli
-                    a[2, j] += ps * gy * voli
-                    a[3, j] -= wx * voli
-                    a[4, j] -= wy * voli
-                    a[5, j] -= d * voli
+                    npair += 2                    # directed interactions, as in gather_rhs
+                    jj = o + j - lo
+                    buf[jj, 0] += s * voli
+                    buf[jj, 1] -= fx * voli
+                    buf[jj, 2] -= fy * voli
+                    if delta > 0.0:
+                        buf[jj, 3] -= d * voli
+                    power += voli * vj * (uij * wx + vij * wy)
+                else:
+                    npair += 1
+                    power += voli * vj * (ui * wx + vi * wy)
+        power_chunk[c] = kvisc * power
         pairs += npair
     return pairs
 
 
 @nb.njit(cache=True, parallel=True)
-def _finish_symmetric(U, V, RHO, m, n, h, rho0, c0, g, nu, viscous_term, delta, acc,
-                      drho, du, dv, visc_power):
-    nchunk = acc.shape[0]
-    k = 2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN
+def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv):
+    """Sum the chunks' slices per particle and form the derivatives."""
+    RHOa = F[RHO]
+    nchunk = bounds.size - 1
     for i in nb.prange(n):
-        s0 = s1 = s2 = s3 = s4 = s5 = 0.0
+        s0 = s1 = s2 = s3 = 0.0
         for c in range(nchunk):
-            s0 += acc[c, 0, i]
-            s1 += acc[c, 1, i]
-            s2 += acc[c, 2, i]
-            s3 += acc[c, 3, i]
-            s4 += acc[c, 4, i]
-            s5 += acc[c, 5, i]
-        inv_rho = 1.0 / RHO[i]
-        visc_coef = k * nu * rho0 * inv_rho
-        axv = visc_coef * s3
-        ayv = visc_coef * s4
-        drho[i] = RHO[i] * s0 - delta * h * c0 * s5
-        du[i] = s1 * inv_rho + axv
-        dv[i] = s2 * inv_rho + ayv - g
-        visc_power[i] = m[i] * (U[i] * axv + V[i] * ayv)
+            k = offsets[c] + i - bounds[c]
+            if i >= bounds[c] and k < offsets[c + 1]:
+                s0 += buf[k, 0]
+                s1 += buf[k, 1]
+                s2 += buf[k, 2]
+                if delta > 0.0:
+                    s3 += buf[k, 3]
+        inv_rho = 1.0 / RHOa[i]
+        drho[i] = RHOa[i] * s0 - delta * h * c0 * s3
+        du[i] = s1 * inv_rho
+        dv[i] = s2 * inv_rho - g
 
 
-def evaluate_rhs_symmetric(X, Y, U, V, P, RHO, VOL, m, n, nbr, nbr_count, kid, h, sigma_h4,
-                           rho0, c0, g, nu, viscous_term, delta, drho, du, dv, visc_power,
-                           bounds, acc):
-    """Same result as `evaluate_rhs` (to round-off) from a half list; returns the number of
-    directed interactions, counted as in `evaluate_rhs` (each fluid pair twice)."""
-    pairs = _accumulate_pairs_once(X, Y, U, V, P, RHO, VOL, n, nbr, nbr_count, kid, h, sigma_h4,
-                                  viscous_term, delta, bounds, acc)
-    _finish_symmetric(U, V, RHO, m, n, h, rho0, c0, g, nu, viscous_term, delta, acc, drho, du,
-                      dv, visc_power)
-    return pairs
+@nb.njit(cache=True)
+def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
+                  drho, du, dv, bounds, offsets, buf, power_chunk):
+    """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
+    directed interactions, counted as in `gather_rhs`, P_nu)."""
+    kvisc = _viscous_factor(viscous_term, nu, rho0)
+    pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term,
+                                   delta, bounds, offsets, buf, power_chunk)
+    _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
+    return pairs, power_chunk.sum()

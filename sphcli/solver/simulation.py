@@ -15,13 +15,18 @@ import numpy as np
 from . import diagnostics as diag
 from .constants import SolverConstants, constants_from_case, time_step
 from .eos import update_pressure_and_volume
-from .ghosts import find_ghost_parents, ghost_capacity, update_ghosts
+from .ghosts import find_ghost_parents, ghost_capacity
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
-from .neighbours import bin_particles, build_verlet_list
-from .rhs import evaluate_rhs, evaluate_rhs_symmetric
+from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
+                         fill_neighbours)
+from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, prepare_stage, symmetric_rhs
 
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
+
+
+def _field_row(row: int) -> property:
+    return property(lambda self: self.F[row], doc=f"field {FIELDS[row]!r} (a view of F[{row}])")
 
 
 class UnstableRun(RuntimeError):
@@ -40,108 +45,121 @@ class Simulation:
         self.n = n = init["x"].size
         self.band = 2.0 * self.c.h + self.c.skin
         cap = n + ghost_capacity(case.nx, case.ny, self.band / self.c.dx)
-        self.X, self.Y, self.U, self.V, self.RHO, self.P, self.VOL = (np.zeros(cap) for _ in range(7))
-        self.m = np.zeros(cap)
+        self.F = np.zeros((len(FIELDS), cap))     # particle fields, rows as in rhs.FIELDS
         self.parent = np.zeros(cap - n, np.int64)
         self.kind = np.zeros(cap - n, np.int64)
         self.n_ghost = 0
-        self.drho, self.du, self.dv, self.visc_power = (np.zeros(n) for _ in range(4))
+        self.drho, self.du, self.dv = (np.zeros(n) for _ in range(3))
         self.base = np.zeros((5, n))
         self.acc = np.zeros((5, n))
         self.xb = np.zeros(n)
         self.yb = np.zeros(n)
-        self.nbr = np.zeros((n, min(self._initial_stride(), cap)), np.int32)
+        self.nbr_start = np.zeros(n + 1, np.int64)   # CSR Verlet list: nbr[nbr_start[i]:nbr_start[i+1]]
+        self.nbr = np.zeros(0, np.int32)
         if self.symmetric:
             import numba
 
-            chunks = max(1, numba.get_num_threads())
-            self.bounds = np.linspace(0, n, chunks + 1).astype(np.int64)
-            self.acc_pairs = np.zeros((chunks, 6, n))
-        self.nbr_count = np.zeros(n, np.int64)
+            chunks = max(1, min(numba.get_num_threads(), n))
+            self.power_chunk = np.zeros(chunks)
+            self.bounds = np.zeros(chunks + 1, np.int64)
+            self.offsets = np.zeros(chunks + 1, np.int64)
+            self.buf = np.zeros((0, 4 if self.c.delta > 0.0 else 3))
+        else:
+            self.visc_power = np.zeros(n)
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
         self.rebuilds = 0
         self.rhs_evaluations = 0
         self._k1_valid = False
         self.power = 0.0         # viscous power at the current state
         if state is None:
-            for key, arr in (("x", self.X), ("y", self.Y), ("u", self.U), ("v", self.V),
-                             ("rho", self.RHO), ("m", self.m)):
-                arr[:n] = init[key]
+            for row, key in ((X, "x"), (Y, "y"), (U, "u"), (V, "v"), (RHO, "rho"), (M, "m")):
+                self.F[row, :n] = init[key]
             self.y_init = init["y"].copy()
+            del init             # before the first list build: it sets the peak memory
             self.t, self.step, self.w_visc = 0.0, 0, 0.0
             self._rebuild()
         else:
+            del init
             self._restore(state)
 
-    # -- set-up -----------------------------------------------------------------------------
-    def _initial_stride(self) -> int:
-        r = (2.0 * self.c.h + self.c.skin) / self.c.dx
-        return int(math.pi * r * r * (0.7 if self.symmetric else 1.3)) + 16
+    # -- particle fields: views of the rows of F (fluid [0, n), then ghosts) -----------------
+    X, Y, U, V, RHO, P, VOL, m = (_field_row(k) for k in range(len(FIELDS)))
 
+    # -- set-up -----------------------------------------------------------------------------
     def _rebuild(self):
         """New ghost parent set and Verlet list from the current positions."""
-        c, n = self.c, self.n
+        c, n, F = self.c, self.n, self.F
         while True:
-            g = find_ghost_parents(self.X, self.Y, n, c.L, c.H, self.band, self.parent, self.kind)
+            g = find_ghost_parents(F[X], F[Y], n, c.L, c.H, self.band, self.parent, self.kind)
             if g >= 0:
                 break
             self._grow_ghosts()
+            F = self.F
         self.n_ghost = g
-        self._update_ghosts()
+        self._prepare_stage()
         n_all = n + g
         radius = self.band
         x_lo, y_lo = -radius * 1.001, -c.H - radius * 1.001
-        y_hi = max(float(self.Y[:n].max()), 0.0) + radius
+        y_hi = max(float(F[Y, :n].max()), 0.0) + radius
         ncx = int((c.L + 2.002 * radius) / radius) + 1
         ncy = int((y_hi - y_lo) / radius) + 1
         cell_start = np.zeros(ncx * ncy + 1, np.int64)
-        cell_items = np.zeros(n_all, np.int64)
-        bin_particles(self.X, self.Y, n_all, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items)
-        while True:
-            kmax = build_verlet_list(self.X, self.Y, n, x_lo, y_lo, radius, ncx, ncy, cell_start,
-                                     cell_items, radius, self.nbr, self.nbr_count,
-                                     self.symmetric)
-            if kmax <= self.nbr.shape[1]:
-                break
-            self.nbr = np.zeros((n, int(kmax * 1.2) + 8), np.int32)
-        self.xb[:] = self.X[:n]
-        self.yb[:] = self.Y[:n]
+        cell_items = np.zeros(n_all, np.int32)
+        bin_particles(F[X], F[Y], n_all, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items)
+        grid = (F[X], F[Y], n, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items, radius,
+                self.symmetric, self.nbr_start)
+        total = count_neighbours(*grid)
+        if total > self.nbr.size:
+            self.nbr = None                       # free the old list before the new one
+            self.nbr = np.zeros(int(1.05 * total) + 64, np.int32)
+        fill_neighbours(*grid, self.nbr)
+        if self.symmetric:
+            self._partition()
+        self.xb[:] = F[X, :n]
+        self.yb[:] = F[Y, :n]
         self.rebuilds += 1
+
+    def _partition(self):
+        """Thread chunks with equal numbers of stored pairs, and each chunk's buffer slice."""
+        chunks = self.power_chunk.size
+        self.bounds = balanced_bounds(self.nbr_start, chunks)
+        reach = np.zeros(chunks, np.int64)
+        chunk_reach(self.n, self.nbr_start, self.nbr, self.bounds, reach)
+        self.offsets[1:] = np.cumsum(reach - self.bounds[:-1])
+        if self.offsets[-1] > self.buf.shape[0]:
+            cols = self.buf.shape[1]
+            self.buf = None
+            self.buf = np.zeros((int(1.05 * self.offsets[-1]) + 64, cols))
 
     def _grow_ghosts(self):
         n, extra = self.n, self.parent.size
-        for name in ("X", "Y", "U", "V", "RHO", "P", "VOL", "m"):
-            old = getattr(self, name)
-            new = np.zeros(old.size + extra)
-            new[:n] = old[:n]
-            setattr(self, name, new)
+        F = np.zeros((self.F.shape[0], self.F.shape[1] + extra))
+        F[:, :n] = self.F[:, :n]
+        self.F = F
         self.parent = np.zeros(2 * extra, np.int64)
         self.kind = np.zeros(2 * extra, np.int64)
 
-    def _update_ghosts(self):
+    def _prepare_stage(self):
         c = self.c
-        update_pressure_and_volume(self.n, self.RHO, self.P, self.VOL, self.m, c.rho0, c.c0, c.eos,
-                                   c.gamma)
-        update_ghosts(self.X, self.Y, self.U, self.V, self.P, self.RHO, self.VOL, self.m, self.n,
-                      self.n_ghost, self.parent, self.kind, c.L, c.H, c.rho0, c.g, c.c0, c.eos,
-                      c.gamma, c.ghost_hydrostatic)
+        prepare_stage(self.F, self.n, self.n_ghost, self.parent, self.kind, c.L, c.H, c.rho0, c.g,
+                      c.c0, c.eos, c.gamma, c.ghost_hydrostatic)
 
     # -- right-hand side --------------------------------------------------------------------
     def evaluate(self):
-        """Derivatives at the current state (fills du, dv, drho, visc_power; sets self.power)."""
-        c = self.c
-        if c.skin <= 0.0 or 2.0 * diag.max_displacement(self.n, self.X, self.Y, self.xb, self.yb) > c.skin:
+        """Derivatives at the current state (fills du, dv, drho; sets self.power, self.pairs)."""
+        c, n, F = self.c, self.n, self.F
+        if c.skin <= 0.0 or 2.0 * diag.max_displacement(n, F[X], F[Y], self.xb, self.yb) > c.skin:
             self._rebuild()
         else:
-            self._update_ghosts()
-        args = (self.X, self.Y, self.U, self.V, self.P, self.RHO, self.VOL, self.m, self.n,
-                self.nbr, self.nbr_count, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
-                c.viscous_term, c.delta, self.drho, self.du, self.dv, self.visc_power)
+            self._prepare_stage()
+        args = (F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
+                c.viscous_term, c.delta, self.drho, self.du, self.dv)
         if self.symmetric:
-            self.pairs = evaluate_rhs_symmetric(*args, self.bounds, self.acc_pairs)
+            pairs, power = symmetric_rhs(*args, self.bounds, self.offsets, self.buf,
+                                         self.power_chunk)
         else:
-            self.pairs = evaluate_rhs(*args)
-        self.power = float(self.visc_power.sum())
+            pairs, power = gather_rhs(*args, self.visc_power)
+        self.pairs, self.power = int(pairs), float(power)
         self.rhs_evaluations += 1
 
     def ensure_derivatives(self):
@@ -156,17 +174,17 @@ class Simulation:
 
     def advance(self, dt: float):
         """One classical RK4 step of size dt; the viscous work W_nu is integrated with it."""
-        n, X, Y, U, V, RHO = self.n, self.X, self.Y, self.U, self.V, self.RHO
+        n, F = self.n, self.F
         self.ensure_derivatives()
-        save_base(n, X, Y, U, V, RHO, self.base)
+        save_base(n, F, self.base)
         powers = [self.power]
         for w_acc, dt_stage, first in ((1.0, 0.5 * dt, True), (2.0, 0.5 * dt, False),
                                        (2.0, dt, False)):
-            rk4_stage(n, X, Y, U, V, RHO, self.du, self.dv, self.drho, self.base, self.acc,
-                      w_acc, dt_stage, first)
+            rk4_stage(n, self.F, self.du, self.dv, self.drho, self.base, self.acc, w_acc, dt_stage,
+                      first)
             self.evaluate()
             powers.append(self.power)
-        rk4_final(n, X, Y, U, V, RHO, self.du, self.dv, self.drho, self.base, self.acc, dt)
+        rk4_final(n, self.F, self.du, self.dv, self.drho, self.base, self.acc, dt)
         self.w_visc += dt / 6.0 * (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3])
         self.t_prev = self.t
         self.t += dt
@@ -188,7 +206,7 @@ class Simulation:
     # -- observables ------------------------------------------------------------------------
     def clustering_index(self) -> float:
         """Share of fluid pairs (r < 2h) closer than dx/2 in the current Verlet list."""
-        return float(diag.close_pair_fraction(self.n, self.X, self.Y, self.nbr, self.nbr_count,
+        return float(diag.close_pair_fraction(self.n, self.X, self.Y, self.nbr_start, self.nbr,
                                               2.0 * self.c.h, 0.5 * self.c.dx))
 
     def energies(self) -> dict[str, float]:
@@ -199,22 +217,26 @@ class Simulation:
                                    self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
         return dict(t=self.t, Ek=ek, Ep=ep, Ec=ec, Pnu=self.power, Wnu=self.w_visc)
 
-    def fluid(self) -> dict[str, np.ndarray]:
-        """Copies of the fluid particle fields."""
+    def fluid(self, copy: bool = True) -> dict[str, np.ndarray]:
+        """The fluid particle fields x, y, u, v, rho, p, m: copies, or (copy=False) views that
+        stay valid until the next step (for writing them out without a second copy in memory)."""
         n = self.n
         update_pressure_and_volume(n, self.RHO, self.P, self.VOL, self.m, self.c.rho0, self.c.c0,
                                    self.c.eos, self.c.gamma)
-        return dict(x=self.X[:n].copy(), y=self.Y[:n].copy(), u=self.U[:n].copy(),
-                    v=self.V[:n].copy(), rho=self.RHO[:n].copy(), p=self.P[:n].copy(),
-                    m=self.m[:n].copy())
+        fields = dict(x=self.X[:n], y=self.Y[:n], u=self.U[:n], v=self.V[:n], rho=self.RHO[:n],
+                      p=self.P[:n], m=self.m[:n])
+        return {k: v.copy() for k, v in fields.items()} if copy else fields
 
     # -- checkpoint -------------------------------------------------------------------------
-    def state_dict(self) -> dict:
-        """Everything needed to continue bit for bit (including the Verlet build positions)."""
+    def state_dict(self, copy: bool = True) -> dict:
+        """Everything needed to continue bit for bit (including the Verlet build positions);
+        with copy=False the arrays are views, valid until the next step."""
         n = self.n
-        arrays = {k: getattr(self, a)[:n].copy() for k, a in
+        arrays = {k: getattr(self, a)[:n] for k, a in
                   (("x", "X"), ("y", "Y"), ("u", "U"), ("v", "V"), ("rho", "RHO"), ("m", "m"))}
-        arrays.update(y_init=self.y_init.copy(), xb=self.xb.copy(), yb=self.yb.copy())
+        arrays.update(y_init=self.y_init, xb=self.xb, yb=self.yb)
+        if copy:
+            arrays = {k: v.copy() for k, v in arrays.items()}
         return dict(arrays=arrays, t=self.t, step=self.step, w_visc=self.w_visc)
 
     def _restore(self, state: dict):
@@ -228,5 +250,5 @@ class Simulation:
         self.U[:n], self.V[:n], self.RHO[:n] = a["u"], a["v"], a["rho"]
         self._rebuild()
         self.X[:n], self.Y[:n] = a["x"], a["y"]
-        self._update_ghosts()
+        self._prepare_stage()
         self.t, self.step, self.w_visc = float(state["t"]), int(state["step"]), float(state["w_visc"])
