@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 CASE    ?= cases/standing_wave.yaml
 OUT     ?= runs/demo
 
-.PHONY: install test test-fast smoke demo bench bench-peers paper-small clean
+.PHONY: install test test-fast smoke demo bench bench-peers pysph paper-small clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -33,6 +33,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/throughput.py
 	$(BIN)/python benchmarks/throughput.py --H-dx 25 400 --dx-h 0.5 --threads 2
 	$(BIN)/python benchmarks/startup_memory.py
+
+pysph:
+	bash benchmarks/install_pysph.sh
 
 bench-peers: $(STAMP)
 	$(BIN)/python benchmarks/peers.py

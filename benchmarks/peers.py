@@ -4,7 +4,8 @@ Runs the PySPH standing-wave anchor (`standing_wave.py`, PySPH 1.0b2 with OpenMP
 the same H/dx, then prints fluid particle right-hand-side evaluations per second for both and
 their ratio. PySPH is looked for in $PYSPH_VENV (default ~/.venv-pysph); without it the PySPH
 row is skipped with a message. Install it with
-    python3 -m venv ~/.venv-pysph && ~/.venv-pysph/bin/pip install pysph==1.0b2
+    bash benchmarks/install_pysph.sh            # or: make pysph
+(plain `pip install pysph==1.0b2` no longer builds on Python 3.11 with numpy 2; the script says why).
 
     python benchmarks/peers.py --H-dx 100 --periods 0.2 --threads 2
 """
@@ -25,7 +26,7 @@ ANCHOR = Path(__file__).resolve().parents[1].parent / "shared" / "anchors" / "py
 def run_pysph(venv: Path, H_dx: int, periods: float, threads: int) -> dict | None:
     py = venv / "bin" / "python"
     if not py.exists():
-        print(f"PySPH: skipped (no {py}; see this script's docstring to install PySPH 1.0b2)")
+        print(f"PySPH: skipped (no {py}; install PySPH 1.0b2 with `make pysph`)")
         return None
     if not ANCHOR.exists():
         print(f"PySPH: skipped (anchor case {ANCHOR} not found)")
