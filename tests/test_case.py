@@ -279,7 +279,8 @@ def test_property_mutated_valid_case(changes, extras, deletions):
         else:
             d[key] = value
     for section, key in deletions:
-        d[section].pop(key, None)
+        if isinstance(d.get(section), dict):      # an extra may have replaced the section
+            d[section].pop(key, None)
     check_outcome(case_from_dict, d)
 
 
