@@ -21,7 +21,7 @@ from sphcli.solver.simulation import Simulation
 
 
 def measure(H_dx: int, dx_h: float, threads: int, steps: int, repeats: int, kernel: str,
-            scheme: str = "symmetric", skin: float = 0.1) -> dict:
+            scheme: str = "symmetric", skin: float = 0.2) -> dict:
     numba.set_num_threads(threads)
     case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
                                                   f"discretization.dx_h={dx_h}",
@@ -59,7 +59,7 @@ def main():
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--scheme", default="symmetric", choices=["symmetric", "gather"],
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
-    ap.add_argument("--skin", type=float, default=0.1,
+    ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
     a = ap.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
@@ -68,16 +68,47 @@ def main():
     print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
           "particle-steps/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|---|---|---|---|---|")
+    results = []
     for dx_h in a.dx_h:
         for H_dx in a.H_dx:
             for th in a.threads:
                 n = 2 * H_dx * H_dx
                 steps = a.steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
                 r = measure(H_dx, dx_h, th, steps, a.repeats, a.kernel, a.scheme, a.skin)
+                results.append(r)
                 print(f"| {H_dx} | {dx_h} | {th} | {r['n']} | {r['neighbours']:.1f} | "
                       f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
                       f"{r['period_s']:.3g} |", flush=True)
+    print_summaries(results)
 
+
+def print_summaries(results: list[dict]):
+    """Thread speed-up per size, and per-particle cost against the median over the sizes."""
+    by = {(r["dx_h"], r["H_dx"], r["threads"]): r for r in results}
+    for (dx_h, H_dx, th), r in sorted(by.items()):
+        one = by.get((dx_h, H_dx, 1))
+        if th > 1 and one:
+            print(f"speed-up 1 -> {th} threads, H/dx {H_dx}, dx/h {dx_h}: "
+                  f"{r['evals'] / one['evals']:.2f}x")
+    groups = {}
+    for r in results:
+        groups.setdefault((r["dx_h"], r["threads"]), []).append(r)
+    for (dx_h, th), rs in sorted(groups.items()):
+        if len(rs) < 3:
+            continue
+        med = statistics.median(r["evals"] for r in rs)
+        rel = ", ".join(f"H/dx {r['H_dx']}: {med / r['evals']:.2f}" for r in rs)
+        worst = max(abs(med / r["evals"] - 1.0) for r in rs)
+        print(f"cost per particle-evaluation / median (dx/h {dx_h}, {th} threads): {rel} "
+              f"(largest departure {100 * worst:.0f} %)")
+    groups = {}
+    for r in results:
+        groups.setdefault((r["H_dx"], r["threads"]), []).append(r)
+    for (H_dx, th), rs in sorted(groups.items()):
+        if len(rs) == 2:
+            lo, hi = sorted(rs, key=lambda r: r["dx_h"])
+            print(f"pair interactions/s at dx/h {lo['dx_h']} / at {hi['dx_h']} (H/dx {H_dx}, "
+                  f"{th} threads): {lo['pairs'] / hi['pairs']:.2f}")
 
 if __name__ == "__main__":
     main()

@@ -104,7 +104,10 @@ class Output(_Model):
 class SolverSettings(_Model):
     """Neighbour search and threading."""
 
-    neighbour_skin: float = _finite(0.1, ge=0, le=1)
+    # Verlet skin / h: 0.2 measured fastest with the memory target kept (benchmarks/throughput.py
+    # --skin: 0.1 -> 2.99e6, 0.2 -> 3.09e6, 0.3 -> 3.15e6, 0.5 -> 2.98e6 evaluations/s, H/dx 100,
+    # 1 thread; the list grows as (2 + skin)^2, ~12 bytes per particle from 0.1 to 0.2)
+    neighbour_skin: float = _finite(0.2, ge=0, le=1)
     threads: int = Field(0, ge=0, le=4096)
     pair_scheme: Literal["symmetric", "gather"] = "symmetric"
 

@@ -100,7 +100,7 @@ def test_still_water_stays_still_and_inside_the_tank(kernel):
 
 @pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])
 def test_optimised_path_gives_the_trajectories_of_the_straightforward_one(kernel):
-    """Optimised (symmetric pair loop, Verlet list with skin 0.1h reused over ~5 steps) vs
+    """Optimised (symmetric pair loop, Verlet list with skin 0.2h reused over ~10 steps) vs
     straightforward (gather over all neighbours, list rebuilt at every stage): 100 RK4 steps
     agree to round-off (measured max difference ~1e-15 m in position, 1e-13 in velocity)."""
     fast = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel))

@@ -111,7 +111,7 @@ class Simulation:
         total = count_neighbours(*grid)
         if total > self.nbr.size:
             self.nbr = None                       # free the old list before the new one
-            self.nbr = np.zeros(int(1.05 * total) + 64, np.int32)
+            self.nbr = np.zeros(int(1.02 * total) + 64, np.int32)
         fill_neighbours(*grid, self.nbr)
         if self.symmetric:
             self._partition()
