@@ -3,6 +3,8 @@
 The list of fluid particle i is nbr[nbr_start[i]:nbr_start[i + 1]]. It is built in two passes
 (count, then fill), so it takes exactly 4 bytes per stored pair and no per-particle slack.
 """
+import math
+
 import numba as nb
 import numpy as np
 
@@ -30,14 +32,16 @@ def bin_particles(X, Y, n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
 @nb.njit(cache=True, inline="always")
 def _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, half, out, pos,
           write):
-    """Neighbours of fluid particle i in the 3x3 cells around it; written to out[pos:] if
-    `write`; returns their number. With `half`, a fluid pair (i, j) belongs to min(i, j)."""
+    """Neighbours of fluid particle i in the cells within reach (cell >= radius / reach);
+    written to out[pos:] if `write`; returns their number. With `half`, a fluid pair (i, j)
+    belongs to min(i, j)."""
     xi, yi = X[i], Y[i]
+    reach = int(math.ceil(math.sqrt(r2max) / cell - 1e-9))
     cx = min(max(int((xi - x_lo) / cell), 0), ncx - 1)
     cy = min(max(int((yi - y_lo) / cell), 0), ncy - 1)
     c = 0
-    for jy in range(max(cy - 1, 0), min(cy + 2, ncy)):
-        for jx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+    for jy in range(max(cy - reach, 0), min(cy + reach + 1, ncy)):
+        for jx in range(max(cx - reach, 0), min(cx + reach + 1, ncx)):
             cc = jx + ncx * jy
             for s in range(cell_start[cc], cell_start[cc + 1]):
                 j = cell_items[s]

@@ -22,6 +22,7 @@ from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neig
                          fill_neighbours)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, prepare_stage, symmetric_rhs
 
+CELLS_PER_RADIUS = 2    # cells of half the search radius: 5x5 of them cover 6.25 r^2, not 9 r^2
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
 
 
@@ -101,12 +102,13 @@ class Simulation:
         radius = self.band
         x_lo, y_lo = -radius * 1.001, -c.H - radius * 1.001
         y_hi = max(float(F[Y, :n].max()), 0.0) + radius
-        ncx = int((c.L + 2.002 * radius) / radius) + 1
-        ncy = int((y_hi - y_lo) / radius) + 1
+        cell = radius / CELLS_PER_RADIUS
+        ncx = int((c.L + 2.002 * radius) / cell) + 1
+        ncy = int((y_hi - y_lo) / cell) + 1
         cell_start = np.zeros(ncx * ncy + 1, np.int64)
         cell_items = np.zeros(n_all, np.int32)
-        bin_particles(F[X], F[Y], n_all, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items)
-        grid = (F[X], F[Y], n, x_lo, y_lo, radius, ncx, ncy, cell_start, cell_items, radius,
+        bin_particles(F[X], F[Y], n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items)
+        grid = (F[X], F[Y], n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius,
                 self.symmetric, self.nbr_start)
         total = count_neighbours(*grid)
         if total > self.nbr.size:
