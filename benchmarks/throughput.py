@@ -2,7 +2,8 @@
 
 One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
 included) over one fluid particle; RK4 does four per step. Prints a Markdown table; each figure
-is the median of `--repeats` timings of `--steps` steps after a warm-up.
+is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
+in turns (round-robin), so that the shared machine's noise hits them alike and their ratios hold.
 
     python benchmarks/throughput.py                      # H_dx 50 100 200, dx_h 0.5 0.222, 1 and 2 threads
     python benchmarks/throughput.py --H-dx 100 --dx-h 0.5 --threads 2
@@ -20,33 +21,44 @@ from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
 
-def measure(H_dx: int, dx_h: float, threads: int, steps: int, repeats: int, kernel: str,
-            scheme: str = "symmetric", skin: float = 0.2) -> dict:
-    numba.set_num_threads(threads)
-    case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
-                                                  f"discretization.dx_h={dx_h}",
-                                                  f"discretization.kernel={kernel}",
-                                                  f"solver.pair_scheme={scheme}",
-                                                  f"solver.neighbour_skin={skin}"])
-    sim = Simulation(case)
-    for _ in range(2):                       # warm-up (and JIT on first use)
-        sim.advance(sim.stable_dt())
-    rates, pair_rates = [], []
-    for _ in range(repeats):
+class Config:
+    """One (H/dx, dx/h, threads) set-up, warmed up, timed in turns with the others."""
+
+    def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps):
+        numba.set_num_threads(threads)
+        self.case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
+                                                           f"discretization.dx_h={dx_h}",
+                                                           f"discretization.kernel={kernel}",
+                                                           f"solver.pair_scheme={scheme}",
+                                                           f"solver.neighbour_skin={skin}"])
+        self.H_dx, self.dx_h, self.threads = H_dx, dx_h, threads
+        self.sim = Simulation(self.case)
+        n = self.sim.n
+        self.steps = steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
+        for _ in range(2):                   # warm-up (and JIT on first use)
+            self.sim.advance(self.sim.stable_dt())
+        self.rates, self.pair_rates = [], []
+
+    def time_once(self):
+        sim = self.sim
+        numba.set_num_threads(self.threads)
         ev0, t0 = sim.rhs_evaluations, time.perf_counter()
         pairs = 0.0
-        for _ in range(steps):
+        for _ in range(self.steps):
             sim.advance(sim.stable_dt())
             pairs += 4.0 * sim.pairs
         wall = time.perf_counter() - t0
-        rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
-        pair_rates.append(pairs / wall)
-    evals = statistics.median(rates)
-    steps_per_period = case.period / sim.stable_dt()
-    return dict(H_dx=H_dx, dx_h=dx_h, threads=threads, n=sim.n,
-                neighbours=sim.pairs / sim.n, evals=evals, steps=evals / 4.0,
-                pairs=statistics.median(pair_rates),
-                period_s=steps_per_period * 4.0 * sim.n / evals)
+        self.rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
+        self.pair_rates.append(pairs / wall)
+
+    def result(self) -> dict:
+        sim = self.sim
+        evals = statistics.median(self.rates)
+        steps_per_period = self.case.period / sim.stable_dt()
+        return dict(H_dx=self.H_dx, dx_h=self.dx_h, threads=self.threads, n=sim.n,
+                    neighbours=sim.pairs / sim.n, evals=evals, steps=evals / 4.0,
+                    pairs=statistics.median(self.pair_rates),
+                    period_s=steps_per_period * 4.0 * sim.n / evals)
 
 
 def main():
@@ -55,8 +67,8 @@ def main():
     ap.add_argument("--dx-h", type=float, nargs="+", default=[0.5, 0.222])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--kernel", default="wendland_c2")
-    ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~2e6 particle-evaluations)")
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~5e5 particle-evaluations)")
+    ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--scheme", default="symmetric", choices=["symmetric", "gather"],
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
     ap.add_argument("--skin", type=float, default=0.2,
@@ -64,21 +76,21 @@ def main():
     a = ap.parse_args()
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
-          f"pair loop {a.scheme}, skin {a.skin} h")
+          f"pair loop {a.scheme}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "
+          f"(every set-up once per round, so that machine noise hits them alike)")
+    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps)
+               for dx_h in a.dx_h for H_dx in a.H_dx for th in a.threads]
+    for _ in range(a.repeats):
+        for cfg in configs:
+            cfg.time_once()
     print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
           "particle-steps/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|---|---|---|---|---|")
-    results = []
-    for dx_h in a.dx_h:
-        for H_dx in a.H_dx:
-            for th in a.threads:
-                n = 2 * H_dx * H_dx
-                steps = a.steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
-                r = measure(H_dx, dx_h, th, steps, a.repeats, a.kernel, a.scheme, a.skin)
-                results.append(r)
-                print(f"| {H_dx} | {dx_h} | {th} | {r['n']} | {r['neighbours']:.1f} | "
-                      f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
-                      f"{r['period_s']:.3g} |", flush=True)
+    results = [cfg.result() for cfg in configs]
+    for r in results:
+        print(f"| {r['H_dx']} | {r['dx_h']} | {r['threads']} | {r['n']} | {r['neighbours']:.1f} | "
+              f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
+              f"{r['period_s']:.3g} |", flush=True)
     print_summaries(results)
 
 

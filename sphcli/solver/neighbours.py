@@ -31,10 +31,10 @@ def bin_particles(X, Y, n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_item
 
 @nb.njit(cache=True, inline="always")
 def _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, half, out, pos,
-          write):
+          limit):
     """Neighbours of fluid particle i in the cells within reach (cell >= radius / reach);
-    written to out[pos:] if `write`; returns their number. With `half`, a fluid pair (i, j)
-    belongs to min(i, j)."""
+    written to out[pos:limit] (as many as fit); returns their number. With `half`, a fluid
+    pair (i, j) belongs to min(i, j)."""
     xi, yi = X[i], Y[i]
     reach = int(math.ceil(math.sqrt(r2max) / cell - 1e-9))
     cx = min(max(int((xi - x_lo) / cell), 0), ncx - 1)
@@ -50,7 +50,7 @@ def _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, ha
                 dx = xi - X[j]
                 dy = yi - Y[j]
                 if dx * dx + dy * dy < r2max:
-                    if write:
+                    if pos + c < limit:
                         out[pos + c] = j
                     c += 1
     return c
@@ -67,7 +67,7 @@ def count_neighbours(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items
     r2max = radius * radius
     for i in nb.prange(n):
         nbr_start[i + 1] = _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items,
-                                 r2max, half, nbr_start, 0, False)
+                                 r2max, half, nbr_start, 0, 0)
     nbr_start[0] = 0
     for i in range(n):
         nbr_start[i + 1] += nbr_start[i]
@@ -81,7 +81,54 @@ def fill_neighbours(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items,
     r2max = radius * radius
     for i in nb.prange(n):
         _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max, half, nbr,
-              nbr_start[i], True)
+              nbr_start[i], nbr_start[i + 1])
+
+
+@nb.njit(cache=True, parallel=True)
+def fill_neighbours_in_segments(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items,
+                                radius, half, bounds, seg_start, nbr_start, nbr):
+    """One-pass build when the list sizes are roughly known (every rebuild after the first).
+
+    Chunk c writes the lists of particles [bounds[c], bounds[c+1]) one after the other into
+    nbr[seg_start[c]:seg_start[c+1]]; the segments are then closed up into one CSR list (the same
+    arrays `count_neighbours` + `fill_neighbours` give). Returns False, leaving a list the caller
+    must rebuild in two passes, if a chunk did not fit its segment.
+    """
+    r2max = radius * radius
+    chunks = bounds.size - 1
+    seg_end = np.empty(chunks, np.int64)
+    for c in nb.prange(chunks):
+        pos = seg_start[c]
+        for i in range(bounds[c], bounds[c + 1]):
+            nbr_start[i] = pos
+            pos += _scan(i, X, Y, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, r2max,
+                         half, nbr, pos, seg_start[c + 1])
+        seg_end[c] = pos
+    for c in range(chunks):
+        if seg_end[c] > seg_start[c + 1]:
+            return False
+    end = seg_end[0]
+    for c in range(1, chunks):                 # close the gaps, moving entries down
+        shift = seg_start[c] - end
+        if shift > 0:
+            for k in range(seg_start[c], seg_end[c]):
+                nbr[k - shift] = nbr[k]
+            for i in range(bounds[c], bounds[c + 1]):
+                nbr_start[i] -= shift
+        end += seg_end[c] - seg_start[c]
+    nbr_start[n] = end
+    return True
+
+
+def segments_for(nbr_start: np.ndarray, bounds: np.ndarray, capacity: int) -> np.ndarray:
+    """Segment starts for `fill_neighbours_in_segments`: each chunk gets its size in the last
+    list (nbr_start) plus an equal share of the spare capacity."""
+    sizes = nbr_start[bounds[1:]] - nbr_start[bounds[:-1]]
+    spare = max(capacity - int(sizes.sum()), 0) // sizes.size
+    seg = np.zeros(bounds.size, np.int64)
+    seg[1:] = np.cumsum(sizes + spare)
+    seg[-1] = min(seg[-1], capacity)
+    return seg
 
 
 def balanced_bounds(nbr_start: np.ndarray, chunks: int) -> np.ndarray:

@@ -19,7 +19,7 @@ from .ghosts import find_ghost_parents, ghost_capacity
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
-                         fill_neighbours)
+                         fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, prepare_stage, symmetric_rhs
 
 CELLS_PER_RADIUS = 2    # cells of half the search radius: 5x5 of them cover 6.25 r^2, not 9 r^2
@@ -57,10 +57,10 @@ class Simulation:
         self.yb = np.zeros(n)
         self.nbr_start = np.zeros(n + 1, np.int64)   # CSR Verlet list: nbr[nbr_start[i]:nbr_start[i+1]]
         self.nbr = np.zeros(0, np.int32)
-        if self.symmetric:
-            import numba
+        import numba
 
-            chunks = max(1, min(numba.get_num_threads(), n))
+        self.build_chunks = chunks = max(1, min(numba.get_num_threads(), n))
+        if self.symmetric:
             self.power_chunk = np.zeros(chunks)
             self.bounds = np.zeros(chunks + 1, np.int64)
             self.offsets = np.zeros(chunks + 1, np.int64)
@@ -109,12 +109,18 @@ class Simulation:
         cell_items = np.zeros(n_all, np.int32)
         bin_particles(F[X], F[Y], n_all, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items)
         grid = (F[X], F[Y], n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius,
-                self.symmetric, self.nbr_start)
-        total = count_neighbours(*grid)
-        if total > self.nbr.size:
-            self.nbr = None                       # free the old list before the new one
-            self.nbr = np.zeros(int(1.02 * total) + 64, np.int32)
-        fill_neighbours(*grid, self.nbr)
+                self.symmetric)
+        done = False
+        if self.rebuilds > 0:        # one pass, each thread in a segment sized from the last list
+            bounds = balanced_bounds(self.nbr_start, self.build_chunks)
+            seg = segments_for(self.nbr_start, bounds, self.nbr.size)
+            done = fill_neighbours_in_segments(*grid, bounds, seg, self.nbr_start, self.nbr)
+        if not done:                 # count, then fill (first build, or a segment overflowed)
+            total = count_neighbours(*grid, self.nbr_start)
+            if total > self.nbr.size or self.nbr.size - total < 0.01 * total:
+                self.nbr = None                   # free the old list before the new one
+                self.nbr = np.zeros(int(1.02 * total) + 64, np.int32)
+            fill_neighbours(*grid, self.nbr_start, self.nbr)
         if self.symmetric:
             self._partition()
         self.xb[:] = F[X, :n]
