@@ -162,3 +162,38 @@ def test_inviscid_run_conserves_mechanical_energy():
     em = lambda e: e["Ek"] + e["Ep"] + e["Ec"]
     assert e1["Wnu"] == 0.0
     assert abs(em(e1) - em(e0)) / e0["Ek"] < 6e-3
+
+
+@pytest.mark.parametrize("scheme", ["symmetric", "gather"])
+def test_one_pass_list_rebuild_equals_the_two_pass_build_and_falls_back_on_overflow(scheme):
+    """After 40 steps the one-pass rebuild (segments sized from the last list) gives the very
+    CSR arrays of count + fill; with too little room it reports failure and _rebuild recovers."""
+    from sphcli.solver import neighbours as nb_mod
+
+    sim = Simulation(make_case(discretization__H_dx=24, solver__pair_scheme=scheme))
+    for _ in range(40):
+        sim.advance(sim.stable_dt())
+    assert sim.rebuilds >= 3
+    sim._rebuild()                                   # one pass (rebuilds > 0)
+    one = sim.nbr_start.copy(), sim.nbr[:sim.nbr_start[-1]].copy()
+    r = sim.rebuilds
+    sim.rebuilds = 0
+    sim._rebuild()                                   # count + fill
+    assert np.array_equal(one[0], sim.nbr_start)
+    assert np.array_equal(one[1], sim.nbr[:sim.nbr_start[-1]])
+    sim.rebuilds = r
+    # a capacity with no spare room: some segment overflows, the one-pass build says so
+    tight = np.zeros(int(sim.nbr_start[-1]) - 1, np.int32)
+    start = sim.nbr_start.copy()
+    bounds = nb_mod.balanced_bounds(start, 2)
+    seg = nb_mod.segments_for(start, bounds, tight.size)
+    c = sim.c
+    radius = sim.band
+    assert not nb_mod.fill_neighbours_in_segments(
+        sim.X, sim.Y, sim.n, -radius * 1.001, -c.H - radius * 1.001, radius, 1, 1,
+        np.array([0, sim.n + sim.n_ghost], np.int64), np.arange(sim.n + sim.n_ghost, dtype=np.int32),
+        radius, sim.symmetric, bounds, seg, start, tight)
+    sim.nbr = tight                                  # and _rebuild recovers from a full list
+    sim._rebuild()
+    assert np.array_equal(one[0], sim.nbr_start)
+    assert np.array_equal(one[1], sim.nbr[:sim.nbr_start[-1]])
