@@ -7,13 +7,14 @@ row is skipped with a message. Install it with
     bash benchmarks/install_pysph.sh            # or: make pysph
 (plain `pip install pysph==1.0b2` no longer builds on Python 3.11 with numpy 2; the script says why).
 
-    python benchmarks/peers.py --H-dx 100 --periods 0.2 --threads 2
+    python benchmarks/peers.py --H-dx 100 --periods 0.1 --threads 2 --rounds 3
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -68,26 +69,39 @@ def run_sphwave(H_dx: int, periods: float, threads: int) -> dict:
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--H-dx", type=int, default=100)
-    ap.add_argument("--periods", type=float, default=0.2)
+    ap.add_argument("--periods", type=float, default=0.1)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=3,
+                    help="sphwave and PySPH run in turns this many times; medians are quoted")
     ap.add_argument("--pysph-venv", default=os.environ.get("PYSPH_VENV",
                                                            str(Path.home() / ".venv-pysph")))
     a = ap.parse_args()
     t0 = time.time()
-    rows = [run_sphwave(a.H_dx, a.periods, a.threads)]
-    peer = run_pysph(Path(a.pysph_venv), a.H_dx, a.periods, a.threads)
-    if peer:
-        rows.append(peer)
-    print(f"H/dx = {a.H_dx}, dx/h = 0.5, WC2, {a.threads} threads, {a.periods} periods each")
+    ours, peers = [], []
+    for _ in range(a.rounds):                  # in turns, so that machine noise hits both alike
+        ours.append(run_sphwave(a.H_dx, a.periods, a.threads))
+        peer = run_pysph(Path(a.pysph_venv), a.H_dx, a.periods, a.threads)
+        if peer is None:
+            break
+        peers.append(peer)
+
+    def median_row(rows):
+        return {k: (statistics.median(r[k] for r in rows) if k != "code" else rows[0][k])
+                for k in rows[0]}
+
+    rows = [median_row(ours)] + ([median_row(peers)] if peers else [])
+    print(f"H/dx = {a.H_dx}, dx/h = 0.5, WC2, {a.threads} threads, {a.periods} periods per run, "
+          f"medians of {len(ours)} runs each, taken in turns")
     print("| code | fluid particle-evaluations/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|")
     for r in rows:
         print(f"| {r['code']} | {r['evals']:.3g} | {r['pairs']:.3g} | {r['period_s']:.3g} |")
-    if peer:
-        print(f"ratio sphwave/PySPH: {rows[0]['evals'] / peer['evals']:.2f}x per evaluation, "
-              f"{peer['period_s'] / rows[0]['period_s']:.2f}x per wave period")
+    if peers:
+        each = ", ".join(f"{o['evals'] / p['evals']:.2f}" for o, p in zip(ours, peers))
+        print(f"ratio sphwave/PySPH: {rows[0]['evals'] / rows[1]['evals']:.2f}x per evaluation "
+              f"(each round: {each}), {rows[1]['period_s'] / rows[0]['period_s']:.2f}x per wave "
+              f"period")
     print(f"({time.time() - t0:.0f} s)", file=sys.stderr)
-
 
 if __name__ == "__main__":
     main()
