@@ -52,6 +52,10 @@ def main():
         env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba-cache"))
         short = ["run", "cases/smoke.yaml", "-q", "--set", "time.periods=0.002"]
         cold, _ = run_cli(short + ["--out", os.path.join(tmp, "cold")], env)
+        # compile what a few steps do not reach (the one-pass list rebuild, ...), so that no
+        # JIT compilation is counted in the start-up or the memory below
+        run_cli(["run", "cases/smoke.yaml", "-q", "--set", "time.periods=0.3",
+                 "--out", os.path.join(tmp, "paths")], env)
         warm = [run_cli(short + ["--out", os.path.join(tmp, f"warm{i}")], env)[0] for i in range(3)]
         print("| start-up (smoke case, a few steps, fresh process) | seconds |")
         print("|---|---|")
