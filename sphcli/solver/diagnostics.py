@@ -28,18 +28,18 @@ def energies(n, X, Y, U, V, RHO, m, y_init, g, rho0, c0, eos, gamma):
     return ek, ep, ec
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def max_speed(n, U, V):
     s = 0.0
-    for i in range(n):
+    for i in nb.prange(n):                # a max reduction: exact, in any order
         s = max(s, U[i] * U[i] + V[i] * V[i])
     return math.sqrt(s)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def max_displacement(n, X, Y, xb, yb):
     d = 0.0
-    for i in range(n):
+    for i in nb.prange(n):                # a max reduction: exact, in any order
         dx = X[i] - xb[i]
         dy = Y[i] - yb[i]
         d = max(d, dx * dx + dy * dy)
