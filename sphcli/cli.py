@@ -74,9 +74,12 @@ def _print_summary(case, summary):
 
     p = case.physics
     t = summary.t_end
+    import numpy as np
+
     light = float(theory.lighthill_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L))
-    exact = float(theory.exact_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L)) \
-        if p.epsilon > 0 else float("nan")
+    with np.errstate(all="ignore"):     # extreme cases (fuzzing): the linear theory may not apply
+        exact = float(theory.exact_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L)) \
+            if p.epsilon > 0 else float("nan")
     tab = Table(title=f"{case.name}: finished", show_header=False)
     tab.add_row("particles", f"{summary.n_fluid}")
     tab.add_row("steps", f"{summary.steps}" + (f" (resumed at {summary.resumed_from_step})"
@@ -86,7 +89,9 @@ def _print_summary(case, summary):
                               f"{summary.evaluations_per_s:.3g} particle-evaluations/s, "
                               f"{summary.pairs_per_s:.3g} pairs/s")
     tab.add_row(f"E_k/E_k(0) at t = {t / case.period:.3g} T",
-                f"SPH {summary.ek_ratio:.4f} | Lighthill {light:.4f} | exact linear {exact:.4f}")
+                " | ".join(f"{name} {v:.4f}" if np.isfinite(v) else f"{name} n/a"
+                           for name, v in (("SPH", summary.ek_ratio), ("Lighthill", light),
+                                           ("exact linear", exact))))
     tab.add_row("run file", str(Path(summary.run_dir) / "run.h5"))
     console.print(tab)
     clustering = summary.extra.get("clustering_index", 0.0)

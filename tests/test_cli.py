@@ -88,3 +88,12 @@ def test_sigint_writes_a_checkpoint_and_exits_130_with_the_resume_command(tmp_pa
         assert f.attrs["status"] == "interrupted"
         step = f["checkpoint"].attrs["step"]
         assert step > 0 and f["energy"]["step"][-1] <= step
+
+
+def test_still_tank_summary_says_n_a_for_the_undefined_energy_ratios(tmp_path):
+    """epsilon = 0: E_k(0) = 0, so E_k/E_k(0) is undefined; the summary says n/a, not nan."""
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(tmp_path / "still"),
+                              "--set", "physics.epsilon=0", "--set", "time.periods=0.01"])
+    assert res.exit_code == 0, res.output
+    assert "SPH n/a" in res.output and "exact linear n/a" in res.output
+    assert "nan" not in res.output
