@@ -68,14 +68,13 @@ def _progress_bar(case):
 
 
 def _print_summary(case, summary):
+    import numpy as np
     from rich.table import Table
 
     from . import theory
 
     p = case.physics
     t = summary.t_end
-    import numpy as np
-
     light = float(theory.lighthill_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L))
     with np.errstate(all="ignore"):     # extreme cases (fuzzing): the linear theory may not apply
         exact = float(theory.exact_ek_ratio(t, p.Re, p.epsilon, p.H, p.g, case.L)) \

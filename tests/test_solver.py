@@ -174,14 +174,12 @@ def test_one_pass_list_rebuild_equals_the_two_pass_build_and_falls_back_on_overf
     for _ in range(40):
         sim.advance(sim.stable_dt())
     assert sim.rebuilds >= 3
-    sim._rebuild()                                   # one pass (rebuilds > 0)
+    sim._rebuild()                                   # one pass (there is a last list)
     one = sim.nbr_start.copy(), sim.nbr[:sim.nbr_start[-1]].copy()
-    r = sim.rebuilds
-    sim.rebuilds = 0
-    sim._rebuild()                                   # count + fill
+    sim.nbr_start[:] = 0                             # forget it: count + fill
+    sim._rebuild()
     assert np.array_equal(one[0], sim.nbr_start)
     assert np.array_equal(one[1], sim.nbr[:sim.nbr_start[-1]])
-    sim.rebuilds = r
     # a capacity with no spare room: some segment overflows, the one-pass build says so
     tight = np.zeros(int(sim.nbr_start[-1]) - 1, np.int32)
     start = sim.nbr_start.copy()

@@ -1,7 +1,8 @@
 """Cell-linked-list neighbour search producing a compressed (CSR) Verlet list (radius 2h + skin).
 
-The list of fluid particle i is nbr[nbr_start[i]:nbr_start[i + 1]]. It is built in two passes
-(count, then fill), so it takes exactly 4 bytes per stored pair and no per-particle slack.
+The list of fluid particle i is nbr[nbr_start[i]:nbr_start[i + 1]]: 4 bytes per stored pair,
+no per-particle slack. The first build counts, then fills; later builds fill in one pass into
+per-thread segments sized from the previous list (`fill_neighbours_in_segments`).
 """
 import math
 

@@ -8,8 +8,7 @@ every stage" because ghosts farther than 2h from the wall contribute nothing.
 """
 from __future__ import annotations
 
-import math
-
+import numba
 import numpy as np
 
 from . import diagnostics as diag
@@ -57,8 +56,6 @@ class Simulation:
         self.yb = np.zeros(n)
         self.nbr_start = np.zeros(n + 1, np.int64)   # CSR Verlet list: nbr[nbr_start[i]:nbr_start[i+1]]
         self.nbr = np.zeros(0, np.int32)
-        import numba
-
         self.build_chunks = chunks = max(1, min(numba.get_num_threads(), n))
         if self.symmetric:
             self.power_chunk = np.zeros(chunks)
@@ -111,7 +108,7 @@ class Simulation:
         grid = (F[X], F[Y], n, x_lo, y_lo, cell, ncx, ncy, cell_start, cell_items, radius,
                 self.symmetric)
         done = False
-        if self.rebuilds > 0:        # one pass, each thread in a segment sized from the last list
+        if self.nbr_start[n] > 0:    # one pass, each thread in a segment sized from the last list
             bounds = balanced_bounds(self.nbr_start, self.build_chunks)
             seg = segments_for(self.nbr_start, bounds, self.nbr.size)
             done = fill_neighbours_in_segments(*grid, bounds, seg, self.nbr_start, self.nbr)
