@@ -79,7 +79,7 @@ def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, in
     (default 2h) of a wall, built exactly as the solver builds them.
     """
     from .constants import constants_from_case
-    from .eos import update_pressure_and_volume
+    from .rhs import FIELDS, prepare_stage   # here: rhs imports this module
 
     c = constants_from_case(case)
     band = 2.0 * c.h if band is None else band
@@ -90,14 +90,12 @@ def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, in
     x = np.ascontiguousarray(fields["x"], dtype=np.float64)
     y = np.ascontiguousarray(fields["y"], dtype=np.float64)
     g = find_ghost_parents(x, y, n, c.L, c.H, band, parent, kind)
-    arr = {k: np.zeros(n + g) for k in ("x", "y", "u", "v", "rho", "p", "vol", "m")}
+    F = np.zeros((len(FIELDS), n + g))
+    arr = dict(zip(FIELDS, F))               # row views, written by the solver's own stage set-up
     for k in ("x", "y", "u", "v", "rho", "m"):
         arr[k][:n] = fields[k]
-    update_pressure_and_volume(n, arr["rho"], arr["p"], arr["vol"], arr["m"], c.rho0, c.c0, c.eos,
-                               c.gamma)
-    update_ghosts(arr["x"], arr["y"], arr["u"], arr["v"], arr["p"], arr["rho"], arr["vol"],
-                  arr["m"], n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos,
-                  c.gamma, c.ghost_hydrostatic)
+    prepare_stage(F, n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos, c.gamma,
+                  c.ghost_hydrostatic)
     arr["m"][n:] = arr["m"][parent[:g]]
     arr["parent"] = np.concatenate([np.arange(n), parent[:g]])
     arr["kind"] = np.concatenate([np.full(n, -1), kind[:g]])
