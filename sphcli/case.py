@@ -352,7 +352,9 @@ def _parse_override(text: Any) -> tuple[str, Any]:
     key, raw = text.split("=", 1)
     key = key.strip()
     try:
-        value = yaml.safe_load(raw)
+        value = safe_load(raw)
+    except DuplicateKeyError as exc:
+        raise CaseError(f"override {_show(text)}: {exc}") from None
     except Exception as exc:
         raise CaseError(f"override {_show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
     if isinstance(value, str) and re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+", value.strip()):
@@ -412,10 +414,60 @@ def _yaml_problem(exc: BaseException) -> str:
     return _one_line(str(problem))[:120]
 
 
-def _parse_yaml(text: str, where: str) -> Any:
-    """yaml.safe_load with every failure turned into a one-line CaseError."""
+class DuplicateKeyError(yaml.YAMLError):
+    """A key written twice in one YAML mapping (PyYAML keeps the last one silently)."""
+
+    def __init__(self, key: Any, first_line: int, second_line: int):
+        where = (f"line {first_line}, twice" if first_line == second_line
+                 else f"lines {first_line} and {second_line}")
+        super().__init__(f"duplicate key {_show(key, limit=40)} in a mapping ({where})")
+        self.key, self.lines = key, (first_line, second_line)
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader, except that a key repeated in one mapping is an error.
+
+    Only the keys written in the mapping itself are compared: keys brought in by a merge
+    (`<<: *anchor`) may be overridden, as YAML intends.
+    """
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, int] = {}
+            for key_node, _value_node in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                try:
+                    if key in seen:
+                        raise DuplicateKeyError(key, seen[key], line)
+                    seen[key] = line
+                except TypeError:        # unhashable key: SafeLoader's own error follows
+                    continue
+        return super().construct_mapping(node, deep=deep)
+
+
+def safe_load(text: str) -> Any:
+    """yaml.safe_load, with a key repeated in a mapping raising DuplicateKeyError."""
+    return yaml.load(text, Loader=UniqueKeyLoader)
+
+
+class _NoDocument:
+    """Marker: the YAML text holds no document at all (empty, blanks or comments only)."""
+
+
+def _parse_yaml(text: str, where: str, what: Optional[str] = None) -> Any:
+    """Parse YAML (duplicate keys refused) with every failure turned into a one-line CaseError.
+
+    With `what` (e.g. "case file"), a text with no document or a null document is an error too.
+    """
     try:
-        return yaml.safe_load(text)
+        value = _load_document(text)
+    except CaseError:
+        raise
+    except DuplicateKeyError as exc:
+        raise CaseError(f"{where}: {exc}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -424,6 +476,25 @@ def _parse_yaml(text: str, where: str) -> Any:
         raise CaseError(f"{where}: malformed YAML (nested too deeply)") from None
     except Exception as exc:  # ReaderError (control characters), int() limits on huge literals, ...
         raise CaseError(f"{where}: malformed YAML ({_yaml_problem(exc)})") from None
+    if what is not None and value is _NoDocument:
+        raise CaseError(f"{where}: the {what} is empty (nothing but blank lines or comments); "
+                        f"write at least one setting")
+    if what is not None and value is None:
+        raise CaseError(f"{where}: the {what} holds only null; write at least one setting")
+    return None if value is _NoDocument else value
+
+
+def _load_document(text: str) -> Any:
+    """The single YAML document of `text` (duplicate keys refused), or _NoDocument."""
+    loader = UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None or (isinstance(node, yaml.ScalarNode) and node.value == ""
+                            and node.tag == "tag:yaml.org,2002:null"):   # "" or a bare "---"
+            return _NoDocument
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
 
 
 def case_from_yaml_text(text: str, where: str = "<case>", overrides: Iterable[str] = ()) -> Case:
@@ -450,8 +521,10 @@ def read_text_file(path: str | Path, what: str = "case file", error=CaseError) -
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Read a YAML case file, apply 'key=value' overrides and validate."""
-    return case_from_yaml_text(read_text_file(path), str(path), overrides)
+    """Read a YAML case file, apply 'key=value' overrides and validate; an empty file (or one
+    of only comments) is an error, like a key written twice in a mapping."""
+    where = str(path)
+    return case_from_dict(_parse_yaml(read_text_file(path), where, "case file"), overrides)
 
 
 def case_to_yaml(case: Case) -> str:

@@ -362,7 +362,7 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path 
     p = Path(path)
     text = read_text_file(p, "sweep file", SweepError)
     try:
-        d = _parse_yaml(text, where)
+        d = _parse_yaml(text, where, "sweep file")
     except CaseError as exc:
         raise SweepError(str(exc)) from None
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", p.stem).lstrip(".-") or "sweep"

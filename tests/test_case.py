@@ -209,9 +209,51 @@ def test_pathological_yaml_is_a_case_error(text):
     assert_one_line_error(e.value)
 
 
-def test_empty_file_and_empty_sections_give_defaults():
-    assert case_from_yaml_text("") == Case()
+def test_empty_sections_give_defaults():
     assert case_from_yaml_text("physics:\ntime:\n") == Case()
+    assert case_from_yaml_text("") == Case()      # the text API; a case *file* must say something
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("", "is empty"), ("\n\n   \n", "is empty"), ("# a comment\n\n  # another\n", "is empty"),
+    ("---\n# nothing\n", "is empty"), ("~\n", "only null"),
+], ids=["empty", "blank", "comments", "bare-document", "null"])
+def test_empty_case_file_is_a_one_line_error(tmp_path, text, needle):
+    f = tmp_path / "case.yaml"
+    f.write_text(text)
+    with pytest.raises(CaseError) as e:
+        load_case(f)
+    assert_one_line_error(e.value, f"{f}: the case file", needle)
+
+
+@pytest.mark.parametrize("text, key, lines", [
+    ("name: a\nphysics:\n  Re: 500\n  Re: 1000\n", "'Re'", "lines 3 and 4"),
+    ("physics:\n  Re: 500\ntime: {periods: 1}\nphysics:\n  H: 2\n", "'physics'", "lines 1 and 4"),
+    ("physics: {Re: 1, H: 1, Re: 2}\n", "'Re'", "line 1, twice"),
+    ("time:\n  periods: 1\n  cfl: 1\n  'periods': 2\n", "'periods'", "lines 2 and 4"),
+], ids=["section-key", "section", "flow-mapping", "quoted-key"])
+def test_duplicate_key_names_the_key_and_both_lines(tmp_path, text, key, lines):
+    f = tmp_path / "case.yaml"
+    f.write_text(text)
+    with pytest.raises(CaseError) as e:
+        load_case(f)
+    assert_one_line_error(e.value, f"{f}: duplicate key {key} in a mapping ({lines})")
+
+
+def test_yaml_merge_keys_may_be_overridden_without_a_duplicate_error():
+    import yaml
+
+    from sphcli.case import safe_load
+
+    assert safe_load("a: &x {Re: 1, H: 2}\nb:\n  <<: *x\n  Re: 3\n")["b"] == {"Re": 3, "H": 2}
+    with pytest.raises(yaml.YAMLError, match="duplicate key 'Re'"):
+        safe_load("b:\n  <<: {H: 2}\n  Re: 3\n  Re: 4\n")
+
+
+def test_duplicate_key_in_an_override_value_is_an_error():
+    with pytest.raises(CaseError) as e:
+        case_from_dict({}, ["physics={Re: 1, Re: 2}"])
+    assert_one_line_error(e.value, "override", "duplicate key 'Re'")
 
 
 # ---------------------------------------------------------------- round trip

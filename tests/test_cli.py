@@ -68,6 +68,20 @@ def test_malformed_case_file_is_one_line_with_line_and_column(tmp_path):
     assert len(res.stderr.strip().splitlines()) == 1 and "line" in res.stderr
 
 
+@pytest.mark.parametrize("text, needle", [
+    ("name: a\nphysics:\n  Re: 500\n  Re: 1000\n", "duplicate key 'Re' in a mapping (lines 3 and 4)"),
+    ("# nothing yet\n\n", "the case file is empty"),
+])
+def test_duplicate_keys_and_empty_case_files_exit_2_with_one_line(tmp_path, text, needle):
+    bad = tmp_path / "case.yaml"
+    bad.write_text(text)
+    res = runner.invoke(app, ["run", str(bad), "--out", str(tmp_path / "never"), "-q"])
+    assert res.exit_code == 2
+    err = res.stderr.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(f"error: {bad}: ") and needle in err, err
+    assert res.stdout == "" and not (tmp_path / "never").exists()
+
+
 def test_sigint_writes_a_checkpoint_and_exits_130_with_the_resume_command(tmp_path):
     out = tmp_path / "sig"
     env = dict(os.environ, PYTHONUNBUFFERED="1")

@@ -106,6 +106,12 @@ def test_base_path_is_relative_to_the_sweep_file_and_overrides_reach_every_run(t
     ("base: {physics: {Re: -1}}", "base.physics.Re: -1 is not allowed"),
     ("physics: {Re: 1}", "case settings go under base: or overrides:"),
     ("axes: [1, 2", "malformed YAML"),
+    ("", "the sweep file is empty"),
+    ("# nothing here\n   \n# at all", "the sweep file is empty"),
+    ("axes:\n  physics.Re: [1]\n  physics.Re: [2]", "duplicate key 'physics.Re' in a mapping (lines 2 and 3)"),
+    ("name: a\naxes: {physics.Re: [1]}\nname: b", "duplicate key 'name' in a mapping (lines 1 and 3)"),
+    ("zip:\n  - discretization.H_dx: [10]\n    discretization.H_dx: [12]",
+     "duplicate key 'discretization.H_dx' in a mapping (lines 2 and 3)"),
 ])
 def test_bad_sweep_files_end_in_one_line_errors(tmp_path, text, fragment):
     path = write(tmp_path / "bad.yaml", text + "\n")
@@ -113,6 +119,18 @@ def test_bad_sweep_files_end_in_one_line_errors(tmp_path, text, fragment):
         load_sweep(path)
     msg = str(exc.value)
     assert fragment in msg and "\n" not in msg and msg.startswith(str(path))
+
+
+def test_an_empty_or_duplicate_keyed_base_case_file_is_named_in_the_sweep_error(tmp_path):
+    write(tmp_path / "empty.yaml", "# to be written\n")
+    write(tmp_path / "dup.yaml", "time:\n  periods: 1\n  periods: 2\n")
+    for base, fragment in (("empty.yaml", "the case file is empty"),
+                           ("dup.yaml", "duplicate key 'periods' in a mapping (lines 2 and 3)")):
+        path = write(tmp_path / "s.yaml", f"base: {base}\n")
+        with pytest.raises(SweepError) as exc:
+            load_sweep(path)
+        msg = str(exc.value)
+        assert fragment in msg and str(tmp_path / base) in msg and "\n" not in msg
 
 
 def test_cli_bad_sweep_file_prints_one_error_line_and_exits_2(tmp_path):
