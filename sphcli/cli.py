@@ -13,12 +13,33 @@ from rich.markup import escape
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
+PIPE_WIDTH = 1000   # columns when stdout is a pipe or a file: tables are never cut
+
+
+def stdout_console() -> Console:
+    """A console on stdout: the terminal's width on a terminal; in a pipe or a file (where rich
+    would assume 80 columns and cut table cells) wide enough that nothing is cut or wrapped."""
+    c = Console()
+    return c if c.is_terminal else Console(width=PIPE_WIDTH)
+
+
 console = Console()
 err_console = Console(stderr=True)
 
 
+def _version(value: bool):
+    if value:
+        from . import __version__
+
+        typer.echo(f"sphwave {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root():
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="print sphwave's version and exit"),
+):
     """sphwave: run cases and sweeps, analyse run files, export for ParaView."""
 
 
@@ -92,7 +113,7 @@ def _print_summary(case, summary):
                            for name, v in (("SPH", summary.ek_ratio), ("Lighthill", light),
                                            ("exact linear", exact))))
     tab.add_row("run file", str(Path(summary.run_dir) / "run.h5"))
-    console.print(tab)
+    stdout_console().print(tab)
     clustering = summary.extra.get("clustering_index", 0.0)
     if clustering > CLUSTERING_WARNING:
         err_console.print(

@@ -21,7 +21,9 @@ err_console = Console(stderr=True)
 def _init_consoles():
     """Fresh consoles for this command (they read the terminal width, COLUMNS, when made)."""
     global console, err_console
-    console = Console()
+    from .cli import stdout_console
+
+    console = stdout_console()
     err_console = Console(stderr=True)
 
 
@@ -203,6 +205,47 @@ def _dry_run(sw, ex):
     console.print("dry run: nothing was run", highlight=False)
 
 
+def _json_value(v):
+    """A swept value for JSON: non-finite floats in their YAML spelling (.inf, -.inf, .nan)."""
+    import math
+
+    if isinstance(v, float) and not math.isfinite(v):
+        return ".nan" if math.isnan(v) else (".inf" if v > 0 else "-.inf")
+    return v
+
+
+def _dry_run_json(sw, ex):
+    """The dry run as one JSON document on stdout: every run's name, directory, parameters,
+    state and cost estimate, and the totals."""
+    import json
+
+    from .sweep import _clean, plan_sweep, schedule_makespan
+
+    threads = ex.threads or 1
+    rows = plan_sweep(sw, threads)
+    by_name = {r.name: r for r in sw.runs}
+    runs = []
+    for r in rows:
+        spec = by_name[r["name"]]
+        runs.append(dict(name=r["name"], run_dir=str(spec.run_dir),
+                         params={k: _json_value(v) for k, v in r["params"].items()},
+                         state=r["state"], note=r["note"] or None, kernel=r["kernel"],
+                         n_fluid=r["n_fluid"], neighbours=r["neighbours"], periods=r["periods"],
+                         steps=r["steps"], dt=r["dt"], particle_steps=r["particle_steps"],
+                         seconds=r["seconds"]))
+    todo = [r for r in rows if r["state"] not in ("finished", "conflict")]
+    slots = ex.slots or 0
+    doc = dict(sweep=sw.name, out=str(sw.out), source=sw.source, swept_keys=sw.keys,
+               threads_per_run=threads, executor=ex.describe(), runs=runs,
+               total=dict(runs=len(rows), particle_steps=sum(r["particle_steps"] for r in rows),
+                          seconds=sum(r["seconds"] for r in rows),
+                          core_hours=sum(r["seconds"] for r in rows) * threads / 3600,
+                          todo_runs=len(todo), todo_seconds=sum(r["seconds"] for r in todo),
+                          wall_seconds=(schedule_makespan([r["seconds"] for r in todo], slots)
+                                        if slots else None), parallel_runs=slots or None))
+    typer.echo(json.dumps(_clean(doc), indent=1))
+
+
 def _final_table(result):
     from rich import box
     from rich.table import Table
@@ -241,6 +284,8 @@ def sweep(
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="sweep output directory "
                                        "(default: the file's out:, else runs/<sweep name>)"),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
+    json_out: bool = typer.Option(False, "--json", help="with --dry-run: print the runs, their "
+                                  "parameters and cost as JSON"),
 ):
     """Run every run of a sweep; finished runs are skipped, stopped ones resumed.
 
@@ -252,13 +297,15 @@ def sweep(
     from .sweep import ExecutorError, load_sweep, run_sweep
 
     _init_consoles()
+    if json_out and not dry_run:
+        _fail("--json goes with --dry-run (a sweep that runs records its runs in OUT/sweep.json)")
     try:
         sw = load_sweep(sweep_file, set_, out)
     except CaseError as exc:
         _fail(str(exc))
     ex = _executor(jobs, threads, scheduler, dask_local)
     if dry_run:
-        _dry_run(sw, ex)
+        (_dry_run_json if json_out else _dry_run)(sw, ex)
         return
     if sw.out.exists() and not sw.out.is_dir():
         _fail(f"{sw.out}: exists and is not a directory")

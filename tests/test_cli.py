@@ -111,3 +111,15 @@ def test_still_tank_summary_says_n_a_for_the_undefined_energy_ratios(tmp_path):
     assert res.exit_code == 0, res.output
     assert "SPH n/a" in res.output and "exact linear n/a" in res.output
     assert "nan" not in res.output
+
+
+def test_version_prints_the_package_version_and_exits_0():
+    from importlib.metadata import version
+
+    import sphcli
+
+    res = subprocess.run([sys.executable, "-m", "sphcli.cli", "--version"], capture_output=True,
+                         text=True)
+    assert res.returncode == 0 and res.stderr == ""
+    assert res.stdout == f"sphwave {sphcli.__version__}\n"
+    assert sphcli.__version__ == version("sphwave")

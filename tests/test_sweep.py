@@ -158,6 +158,53 @@ def test_dry_run_lists_runs_with_particles_steps_and_cost_and_runs_nothing(tmp_p
     assert "estimated wall time" in text and "core-hours" in text
 
 
+@pytest.mark.parametrize("columns", [None, "80", "40"])
+def test_dry_run_into_a_pipe_prints_full_run_names_whatever_columns_says(tmp_path, columns):
+    res = runner.invoke(app, ["sweep", str(CASES / "paper_small.yaml"), "--dry-run", "--out",
+                              str(tmp_path / "never")], env={"COLUMNS": columns})
+    assert res.exit_code == 0, res.output
+    names = [r.name for r in load_sweep(CASES / "paper_small.yaml").runs]
+    lines = res.stdout.splitlines()
+    for name in names:   # every name whole, on its own table row, with its state and cost
+        row = [line for line in lines if line.split()[:1] == [name]]
+        assert len(row) == 1, (name, res.stdout)
+        assert row[0].split()[1] == "new" and row[0].split()[-1] in ("s", "min", "h")
+    assert "…" not in res.stdout
+
+
+def test_dry_run_json_lists_every_run_with_parameters_and_cost(tmp_path):
+    import json
+
+    out = tmp_path / "never"
+    res = runner.invoke(app, ["sweep", str(CASES / "paper_small.yaml"), "--dry-run", "--json",
+                              "--out", str(out), "--jobs", "2", "--threads", "1"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    sw = load_sweep(CASES / "paper_small.yaml", out=out)
+    assert doc["sweep"] == "paper_small" and doc["out"] == str(out) and not out.exists()
+    assert [r["name"] for r in doc["runs"]] == [r.name for r in sw.runs]
+    assert doc["swept_keys"] == sw.keys and doc["threads_per_run"] == 1
+    for entry, spec in zip(doc["runs"], sw.runs):
+        assert entry["params"] == spec.params and entry["run_dir"] == str(spec.run_dir)
+        est = estimate_run(spec.case, threads=1)
+        assert entry["state"] == "new" and entry["n_fluid"] == spec.case.n_fluid
+        assert (entry["steps"], entry["particle_steps"]) == (est["steps"], est["particle_steps"])
+        assert entry["seconds"] == pytest.approx(est["seconds"])
+    total = doc["total"]
+    assert total["runs"] == 16 and total["todo_runs"] == 16 and total["parallel_runs"] == 2
+    assert total["seconds"] == pytest.approx(sum(r["seconds"] for r in doc["runs"]))
+    assert max(r["seconds"] for r in doc["runs"]) <= total["wall_seconds"] < total["seconds"]
+    # a non-finite swept value stays valid JSON, in its YAML spelling
+    path = write(tmp_path / "inf.yaml", "base: %s\naxes: {physics.Re: [500, .inf]}\n"
+                 % (CASES / "smoke.yaml"))
+    res = runner.invoke(app, ["sweep", str(path), "--dry-run", "--json", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert [r["params"]["physics.Re"] for r in json.loads(res.stdout)["runs"]] == [500, ".inf"]
+    res = runner.invoke(app, ["sweep", str(path), "--json", "--out", str(out)])
+    assert res.exit_code == 2 and res.stderr.startswith("error: --json goes with --dry-run")
+    assert not out.exists()
+
+
 def test_cost_estimate_follows_steps_per_period_and_lattice_neighbours():
     """Steps per period ~ 3.55 c0_factor H_dx / 2 (dt = 2dx/c0 at CFL 1) for both dx/h."""
     assert lattice_neighbours(0.5) == 44 and lattice_neighbours(2 / 9) == 248
