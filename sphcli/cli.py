@@ -147,16 +147,42 @@ def run(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
 ):
     """Run one case and write DIR/run.h5 (energies, snapshots, checkpoint)."""
-    from .case import CaseError, case_to_yaml, load_case
-    from .runfile import RunFileError
-    from .solver.driver import RunDirectoryError, RunInterrupted, run_case
-    from .solver.simulation import UnstableRun
+    from .case import CaseError, load_case
 
     try:
         case = load_case(case_file, set_)
     except CaseError as exc:
         fail(str(exc))
     run_dir = out if out is not None else Path("runs") / case.name
+    # one writer per run directory, taken before anything there is read or (--overwrite) removed
+    lock = _take_run_dir_lock(run_dir, "sphwave run" + (" --resume" if resume else "")
+                              + (" --overwrite" if overwrite else ""))
+    with lock:
+        _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quiet)
+
+
+def _take_run_dir_lock(run_dir: Path, what: str):
+    """The writer's lock of `run_dir` (created if needed), or one line `error:` and exit 2."""
+    from .lock import RunDirLocked, run_dir_lock
+
+    if run_dir.exists() and not run_dir.is_dir():
+        fail(f"{run_dir}: exists and is not a directory")
+    lock = run_dir_lock(run_dir, what)
+    try:
+        return lock.acquire()
+    except RunDirLocked as exc:
+        fail(str(exc))
+    except OSError as exc:
+        fail(f"{run_dir}: cannot create or lock ({exc.strerror or exc})")
+
+
+def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quiet):
+    """The body of `sphwave run`, with the run directory's lock held."""
+    from .case import case_to_yaml
+    from .runfile import RunFileError
+    from .solver.driver import RunDirectoryError, RunInterrupted, run_case
+    from .solver.simulation import UnstableRun
+
     _set_threads(threads or case.solver.threads)
     warn = _preflight_warnings(case)
     for w in warn:

@@ -321,8 +321,12 @@ def sweep(
             ex.start()
         except ExecutorError as exc:
             _fail(str(exc))
+        from .lock import RunDirLocked
+
         try:
             result = run_sweep(sw, ex, reporter=reporter, stop=stop)
+        except RunDirLocked as exc:
+            _fail(str(exc))
         except OSError as exc:
             _fail(f"{sw.out}: cannot write ({exc.strerror or exc})")
         finally:

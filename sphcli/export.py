@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .lock import run_dir_lock
+
 VTU_DIR = "vtu"
 PVD_FILE = "run.pvd"
 _VTU_RE = re.compile(r"^snapshot_(\d{6})\.vtu$")
@@ -129,14 +131,32 @@ def export_snapshot_vtu(run_dir, index: int, t: float, fields: dict, vorticity=N
 
 def export_run(run_dir, out_dir=None, indices=None, fmt: str = "vtu") -> dict:
     """Export every (or the given) snapshot of a run as VTU plus a .pvd collection
-    (`sphwave export`); vorticity is included where /analysis/vorticity holds it."""
-    from .analysis.vorticity import stored_vorticity
+    (`sphwave export`); vorticity is included where /analysis/vorticity holds it. Holds the
+    run directory's writer lock (lock.RunDirLocked, an OSError, when another writer has it)."""
     from .runfile import open_run
 
     if fmt != "vtu":
         raise ValueError(f"unknown export format {fmt!r}; choose vtu")
     run = open_run(run_dir)
     out = Path(out_dir) if out_dir is not None else run.dir / VTU_DIR
+    # one writer at a time: the run directory's lock when writing inside it (a running run
+    # with output.vtu rewrites DIR/vtu/run.pvd), else the output directory's
+    inside = _is_within(out, run.dir)
+    with run_dir_lock(run.dir if inside else out, "sphwave export"):
+        return _export_locked(run, out, indices)
+
+
+def _is_within(path: Path, directory: Path) -> bool:
+    try:
+        Path(os.path.abspath(path)).relative_to(os.path.abspath(directory))
+        return True
+    except ValueError:
+        return False
+
+
+def _export_locked(run, out: Path, indices) -> dict:
+    from .analysis.vorticity import stored_vorticity
+
     idx = run.snapshot_index()
     if indices is not None:
         want = set(indices)

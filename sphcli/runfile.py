@@ -104,7 +104,10 @@ def store_analysis(run_file: Path, name: str, data, attrs: dict) -> str:
         for k, v in attrs.items():
             obj.attrs[k] = v
 
-    update_atomically(run_file, modify)
+    from .lock import run_dir_lock
+
+    with run_dir_lock(Path(run_file).parent, "sphwave analyze"):   # RunDirLocked (an OSError)
+        update_atomically(run_file, modify)
     return name
 
 

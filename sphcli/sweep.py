@@ -587,9 +587,14 @@ def execute_run(task: dict, should_stop: Callable[[], bool] | None = None, progr
 
     if stop():
         return dict(base, status="pending", error="not started: the sweep was stopped")
+    from .lock import RunDirLocked, run_dir_lock
+
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
         base["attempt"] = _record_attempt(run_dir, task.get("token", ""))
+        lock = run_dir_lock(run_dir, f"sphwave sweep worker ({task['name']})").acquire()
+    except RunDirLocked as exc:   # another writer (a `sphwave run`, another sweep) has it
+        return dict(base, error=_one_line(exc))
     except OSError as exc:
         return dict(base, error=f"{run_dir}: cannot write ({exc.strerror or exc})")
     try:
@@ -640,6 +645,8 @@ def execute_run(task: dict, should_stop: Callable[[], bool] | None = None, progr
             pass
         return dict(base, error=_one_line(f"{type(exc).__name__}: {exc} (traceback in "
                                           f"{run_dir / ERROR_FILE})"), wall_time=time.time() - t0)
+    finally:
+        lock.release()
 
 
 # ================================================================= executors
@@ -1056,7 +1063,14 @@ def run_sweep(sweep: Sweep, executor, reporter=None, stop: Callable[[], bool] | 
     reporter (optional) gets begin(rows, executor), event(kind, name, data) and end(result).
     stop() -> bool is polled; when true, running runs checkpoint and stop (status interrupted).
     """
-    sweep.out.mkdir(parents=True, exist_ok=True)
+    from .lock import run_dir_lock
+
+    # one sweep at a time writes OUT/sweep.json (RunDirLocked, naming the holder, otherwise)
+    with run_dir_lock(sweep.out, f"sphwave sweep {sweep.name}"):
+        return _run_sweep_locked(sweep, executor, reporter, stop, analyse)
+
+
+def _run_sweep_locked(sweep: Sweep, executor, reporter, stop, analyse) -> SweepResult:
     token = uuid.uuid4().hex
     stop_file = sweep.out / f".stop-{token}"
     manifest = Manifest(sweep, executor.describe(), token)

@@ -12,7 +12,7 @@ from sphcli.case import case_to_yaml, load_case
 from sphcli.cli_analysis import register
 from sphcli.export import (export_run, export_snapshot_vtu, read_pvd, vtu_name, write_pvd,
                            write_vtu)
-from sphcli.runfile import RunWriter, open_run
+from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run
 
 FIELDS = ("x", "y", "u", "v", "rho", "p", "m")
 
@@ -29,7 +29,7 @@ def run_dir(tmp_path):
     """A run directory with 3 snapshots of random fields (no solver)."""
     case = load_case("cases/standing_wave.yaml", ["discretization.H_dx=8"])
     w = RunWriter(tmp_path / "run", case_to_yaml(case))
-    w.add_energy(dict(t=0.0, step=0, Ek=1.0, Ep=0.0, Ec=0.0, Em=1.0, Pnu=0.0, Wnu=0.0))
+    w.add_energy(dict({k: 0.0 for k in ENERGY_KEYS}, Ek=1.0, Em=1.0))   # every series present
     snaps = {}
     for k, t in enumerate((0.0, 0.25, 0.5)):
         snaps[k] = (t, fields(case.n_fluid, k))
