@@ -1,0 +1,109 @@
+"""Every option through both pair loops (issue 15): the symmetric loop (each pair once, thread
+chunks, Verlet list with skin) and the gather loop (each particle over all its neighbours, list
+rebuilt at every stage) give the same trajectories to round-off, for the Morris viscous term,
+delta-SPH, the Tait EOS and every kernel, with one chunk and with several."""
+import numba
+import numpy as np
+import pytest
+
+from sphcli.case import KERNEL_NAMES, load_case
+from sphcli.solver.simulation import Simulation
+
+STEPS = 20            # ~0.06 T at H/dx 12: the surface particles move by ~0.02 H
+BASE = {"discretization.H_dx": 12, "physics.Re": 100}
+OPTIONS = {
+    "default": {},
+    "morris": {"discretization.viscous_term": "morris"},
+    "delta": {"discretization.density_diffusion": 0.1},
+    "tait": {"physics.eos": "tait"},
+    "all": {"discretization.viscous_term": "morris", "discretization.density_diffusion": 0.1,
+            "physics.eos": "tait", "discretization.kernel": "renormalized_gaussian"},
+}
+# Measured over 20 steps (every option, kernel and chunk count below): max differences 9e-16 m
+# in position, 9e-15 m/s in velocity, 4.5e-13 kg/m^3 in density, 4e-15 relative in W_nu.
+TOL = {"X": 1e-13, "Y": 1e-13, "U": 1e-12, "V": 1e-12, "RHO": 5e-11}
+
+
+def case(sets: dict, **solver):
+    over = {**BASE, **sets, **{f"solver.{k}": v for k, v in solver.items()}}
+    return load_case("cases/standing_wave.yaml", [f"{k}={v}" for k, v in over.items()])
+
+
+@pytest.fixture
+def threads():
+    """Set numba's thread count for one test and restore it afterwards."""
+    before = numba.get_num_threads()
+
+    def set_(k):
+        if k > numba.config.NUMBA_NUM_THREADS:
+            pytest.skip(f"numba allows {numba.config.NUMBA_NUM_THREADS} thread(s) here")
+        numba.set_num_threads(k)
+
+    yield set_
+    numba.set_num_threads(before)
+
+
+def force_chunks(sim: Simulation, chunks: int):
+    """Split the symmetric loop's particles into `chunks` thread chunks whatever the thread
+    count (the Simulation takes one per numba thread); prange runs them on the threads there are."""
+    sim.power_chunk = np.zeros((chunks,) + sim.power_chunk.shape[1:])
+    sim.bounds = np.zeros(chunks + 1, np.int64)
+    sim.offsets = np.zeros(chunks + 1, np.int64)
+    sim._partition()
+
+
+def run_both(sets: dict, chunks: int | None = None):
+    fast = Simulation(case(sets))
+    if chunks is not None:
+        force_chunks(fast, chunks)
+    plain = Simulation(case(sets, neighbour_skin=0, pair_scheme="gather"))
+    for _ in range(STEPS):
+        dt = fast.stable_dt()
+        fast.advance(dt)
+        plain.advance(dt)
+    return fast, plain
+
+
+def assert_same(fast, plain):
+    n = fast.n
+    assert fast.pairs == plain.pairs
+    for arr, tol in TOL.items():
+        a, b = getattr(fast, arr)[:n], getattr(plain, arr)[:n]
+        np.testing.assert_allclose(a, b, rtol=0, atol=tol, err_msg=arr)
+    ef, ep = fast.energies(), plain.energies()
+    for key in ef:           # energies, powers and works (W_nu and whatever else is recorded)
+        scale = max(abs(ef["Ek"]), abs(ep[key]))
+        assert ef[key] == pytest.approx(ep[key], rel=1e-10, abs=1e-12 * scale), key
+
+
+@pytest.fixture(scope="module")
+def default_run():
+    numba_before = numba.get_num_threads()
+    try:
+        fast, _ = run_both({})
+    finally:
+        numba.set_num_threads(numba_before)
+    return fast
+
+
+@pytest.mark.parametrize("option", list(OPTIONS))
+@pytest.mark.parametrize("n_threads", [1, 2])
+def test_each_option_gives_the_same_trajectories_through_both_pair_loops(option, n_threads,
+                                                                       threads, default_run):
+    threads(n_threads)                 # the Simulation takes one chunk per thread
+    fast, plain = run_both(OPTIONS[option])
+    assert fast.bounds.size - 1 == n_threads
+    assert_same(fast, plain)
+    # the option is active: the run differs from the default one
+    if option != "default":
+        n = fast.n
+        assert np.abs(fast.U[:n] - default_run.U[:n]).max() > 1e-6
+
+
+@pytest.mark.parametrize("kernel", KERNEL_NAMES)
+def test_every_kernel_gives_the_same_trajectories_through_both_pair_loops_in_three_chunks(kernel):
+    """Three chunks on however many threads there are: the chunked buffer path runs even on a
+    one-thread machine (uneven chunks: particle counts 97/96/95 at H/dx 12)."""
+    fast, plain = run_both({"discretization.kernel": kernel}, chunks=3)
+    assert fast.bounds.size - 1 == 3 and np.diff(fast.bounds).min() > 0
+    assert_same(fast, plain)
