@@ -177,12 +177,16 @@ def energy(
                                        help="figure directory (default: the first run's)"),
     fmt: str = typer.Option("png", "--format", help="figure format: png, pdf, svg"),
     no_plot: bool = typer.Option(False, "--no-plot", help="no figures"),
+    arrangement: bool = typer.Option(False, "--arrangement",
+                                     help="plot the closest-pair distance q_min and the "
+                                          "clustering index under E_k"),
 ):
     """Decay rate, energy budget and E_k/E_k(0) figure of one or more runs.
 
-    Fits beta both ways of SPEC §9 (E_k maxima; ln E_m after --skip periods) and reports
-    beta/beta_Lighthill, beta/beta_exact and Re_eff; splits E_m(t) - E_m(0) into the viscous
-    work W_nu and the rest (numerical dissipation), as fractions of E_m(0).
+    Fits beta both ways of docs/method.md §6 (E_k maxima; ln E_m after --skip periods), over the
+    whole run and over each period, and reports beta/beta_Lighthill, beta/beta_exact and Re_eff;
+    splits E_m(t) - E_m(0) into the works of the viscous term, the walls and the density
+    diffusion and the time-integration rest, as fractions of E_m(0) (method.md §5).
     """
     from .analysis.energy import analyze_energy, energy_budget
 
@@ -190,6 +194,13 @@ def energy(
     if not (skip >= 0 and math.isfinite(skip)):
         _fail(f"--skip {skip}: must be a finite number of periods >= 0")
     opened = [_open(p) for p in runs]
+    if arrangement and no_plot:
+        _fail("--arrangement draws a figure; it cannot be used with --no-plot")
+    if arrangement:
+        lacking = [str(r.dir) for r in opened if "q_min" not in r.energy]
+        if lacking:
+            _fail(f"{lacking[0]}: the run file has no arrangement history (/energy/q_min); "
+                  "it was written by an older sphwave")
     results = []
     for run in opened:
         try:
@@ -205,7 +216,7 @@ def energy(
         maxima = [(r["ek_maxima"]["times"], r["ek_maxima"]["values"]) for r in results]
         try:
             figures.append(plot_energy_decay(opened, d / f"energy_decay{suffix}.{fmt}", log=log,
-                                             maxima=maxima))
+                                             maxima=maxima, arrangement=arrangement))
             figures.append(plot_energy_budget(opened, [energy_budget(r.energy) for r in opened],
                                               d / f"energy_budget.{fmt}"))
         except OSError as exc:
@@ -218,7 +229,8 @@ def energy(
 
     from .kernels import KERNELS
 
-    tab = Table(title="Decay rate β (SPEC §9) against Lighthill and the exact linear solution",
+    tab = Table(title="Decay rate β (docs/method.md §6) against Lighthill and the exact linear "
+                      "solution",
                 title_style="bold", box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
     for col in ("run", "kernel", "Re", "H/dx", "dx/h", "periods", "fit", "β/β_L", "β/β_ex",
                 "Re_eff"):
@@ -235,22 +247,47 @@ def energy(
     console.print(tab)
     console.print(f"E_k max: ln E_k at its maxima t ≈ nT/2; E_m fit: ln E_m on t > {skip:g} T "
                   "with the ripple model ln E_m = c - β(t + sin 2ωt / 2ω); β_ex: exact "
-                  "linear (SPEC §3.3); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False, soft_wrap=False)
+                  "linear (docs/method.md §6.2); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False,
+                  soft_wrap=False)
+    ptab = Table(title="β/β_ex per period (E_k maxima / E_m fit)", title_style="bold",
+                 box=box.SIMPLE_HEAD)
+    n_per = max((len(r["per_period"]) for r in results), default=0)
+    for col in ["run"] + [f"period {p + 1}" for p in range(n_per)] + ["drift"]:
+        ptab.add_column(col, justify="right" if col != "run" else "left")
+    for r in results:
+        cells = [f"{_f(q['ek_maxima_over_exact'])} / {_f(q['em_ripple_over_exact'])}"
+                 for q in r["per_period"]]
+        cells += [""] * (n_per - len(cells))
+        drift = _pct(r["period_drift"]) if math.isfinite(r["period_drift"]) else "n/a"
+        ptab.add_row(Path(r["run"]).name, *cells,
+                     f"[red]{drift}[/]" if r["drifting"] else drift)
+    if n_per:
+        console.print(ptab)
     notes = [f"{Path(r['run']).name}: {k}: {r[k]['note']}" for r in results
              for k in ("ek_maxima", "em_ripple") if r[k]["note"]]
+    notes += [f"{Path(r['run']).name}: per-period β (E_k maxima) drifts by "
+              f"{_pct(r['period_drift'])} (> 5 %): the decay is not yet exponential"
+              for r in results if r["drifting"]]
     for n in notes:
         console.print(f"[yellow]note:[/] {n}", highlight=False)
     btab = Table(title="Energy budget at the last output, fractions of E_m(0) "
-                       "(SPEC part 0)", title_style="bold", box=box.SIMPLE_HEAD)
-    for col in ("run", "E_m - E_m(0)", "viscous work W_ν", "numerical (rest)",
-                "largest |rest|", "W_ν share"):
-        btab.add_column(col, justify="right" if col != "run" else "left")
+                       "(docs/method.md §5)", title_style="bold", box=box.SIMPLE_HEAD,
+                 padding=(0, 1, 0, 0), pad_edge=False)
+    for col in ("run", "ΔE_m", "W_ν", "W_wall", "W_diff", "time int.", "non-visc.",
+                "W_ν/ΔE_m"):
+        btab.add_column(col, justify="right" if col != "run" else "left", no_wrap=col != "run",
+                        min_width=8 if col == "run" else None, overflow="fold")
     for r in results:
         b = r["budget"]
-        btab.add_row(Path(r["run"]).name, _pct(b["dEm_frac"]), _pct(b["Wnu_frac"]),
-                     _pct(b["numerical_frac"]), _pct(b["numerical_max_frac"]),
+        btab.add_row(Path(r["run"]).name,
+                     *(_f(100.0 * b[k], "{:+.3f}%") for k in (
+                         "dEm_frac", "Wnu_frac", "Wwall_frac", "Wdiff_frac",
+                         "time_integration_frac", "numerical_frac")),
                      _f(b["viscous_share"], "{:.4f}"))
     console.print(btab)
+    console.print("ΔE_m = E_m - E_m(0); W: works of the viscous term, the walls (ghost pairs) and "
+                  "the density diffusion; time int.: the rest; non-visc. = ΔE_m - W_ν",
+                  highlight=False)
     _print_figures(figures)
 
 

@@ -3,7 +3,8 @@
 Layout of a run directory DIR:
 
     DIR/run.h5                 root attrs: case (YAML), sphwave_version, created, status
-                               /energy/{t, step, Ek, Ep, Ec, Em, Pnu, Wnu}   1-D float64
+                               /energy/{t, step, Ek, Ep, Ec, Em, Pnu, Wnu, Pwall, Wwall,
+                                        Pdiff, Wdiff, q_min, clustering}   1-D float64
                                /snapshots/NNNNNN -> external link to snapshots/NNNNNN.h5
                                /checkpoint       -> external link to checkpoint.h5
                                /analysis/...     written by `sphwave analyze`
@@ -25,7 +26,9 @@ import numpy as np
 
 from . import __version__
 
-ENERGY_KEYS = ("t", "step", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu")
+ENERGY_KEYS = ("t", "step", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu", "Pwall", "Wwall", "Pdiff",
+               "Wdiff", "q_min", "clustering")
+WORK_KEYS = ("w_visc", "w_wall", "w_diff")   # integrated works carried by a checkpoint
 SNAPSHOT_KEYS = ("x", "y", "u", "v", "rho", "p", "m")
 RUN_FILE = "run.h5"
 CHECKPOINT_FILE = "checkpoint.h5"
@@ -126,8 +129,9 @@ class RunWriter:
 
     # -- series -----------------------------------------------------------------------------
     def add_energy(self, row: dict):
+        """Append one output; a series the row does not carry is recorded as NaN."""
         for k in ENERGY_KEYS:
-            self.energy[k].append(float(row[k]))
+            self.energy[k].append(float(row.get(k, np.nan)))
 
     def truncate(self, t_max: float, step_max: int):
         """Keep only what was recorded up to the checkpoint (used on resume)."""
@@ -156,7 +160,7 @@ class RunWriter:
             g = f.create_group("checkpoint")
             for k, v in state["arrays"].items():
                 g.create_dataset(k, data=v)
-            for k in ("t", "step", "w_visc"):
+            for k in ("t", "step") + WORK_KEYS:
                 g.attrs[k] = state[k]
             for k, v in attrs.items():
                 g.attrs[k] = v
@@ -198,8 +202,9 @@ class RunWriter:
         run = open_run(run_dir)
         w = cls(run.dir, run.case_yaml)
         w.created = run.attrs.get("created", w.created)
-        for k in ENERGY_KEYS:
-            w.energy[k] = list(run.energy.get(k, []))
+        n = len(run.energy.get("t", []))
+        for k in ENERGY_KEYS:   # a series that an older version did not record: NaN
+            w.energy[k] = list(run.energy.get(k, np.full(n, np.nan)))
         w.snapshots = [(i, t, s) for i, t, s in run.snapshot_index()]
         return w
 
@@ -380,8 +385,9 @@ class Run:
                 g = f["checkpoint"]
                 state = dict(arrays={k: g[k][()] for k in g},
                              t=float(g.attrs["t"]), step=int(g.attrs["step"]),
-                             w_visc=float(g.attrs["w_visc"]))
-                attrs = {k: g.attrs[k] for k in g.attrs if k not in ("t", "step", "w_visc")}
+                             w_visc=float(g.attrs["w_visc"]),
+                             **{k: float(g.attrs.get(k, 0.0)) for k in WORK_KEYS[1:]})
+                attrs = {k: g.attrs[k] for k in g.attrs if k not in ("t", "step") + WORK_KEYS}
                 return dict(state=state, attrs=attrs)
         except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
             raise RunFileError(f"{path}: checkpoint unreadable ({_reason(exc)})") from None

@@ -48,7 +48,10 @@ def test_ghosts_mirror_positions_velocities_and_pressures_at_walls_and_corners()
     par = a["parent"][nf:]
     gx, gy, gu, gv, gp = (a[k][nf:] for k in ("x", "y", "u", "v", "p"))
     px, py, pu, pv, pp = (a[k][par] for k in ("x", "y", "u", "v", "p"))
-    hydro = pp + 2.0 * c.rho0 * c.g * (py + c.H)
+    # docs/method.md §3: the compressible hydrostatic column mirrored, rho_G = rho_i e^{2 g d/c0^2}
+    prho = a["rho"][par]
+    rho_hydro = prho * np.exp(2.0 * c.g * (py + c.H) / c.c0 ** 2)
+    hydro = c.c0 ** 2 * (rho_hydro - c.rho0)
     left, right, bottom = kinds == LEFT, kinds == RIGHT, kinds == BOTTOM
     cl, cr = kinds == CORNER_LEFT, kinds == CORNER_RIGHT
     assert left.sum() == right.sum() == 4 * case.ny  # 2h = 4 dx: four columns mirrored
@@ -61,18 +64,23 @@ def test_ghosts_mirror_positions_velocities_and_pressures_at_walls_and_corners()
     np.testing.assert_allclose(gv[bottom], -pv[bottom])
     np.testing.assert_allclose(gu[bottom], pu[bottom])
     np.testing.assert_allclose(gp[left | right], pp[left | right])
-    np.testing.assert_allclose(gp[bottom], hydro[bottom])
+    np.testing.assert_allclose(gp[bottom], hydro[bottom], rtol=1e-12)
+    np.testing.assert_allclose(a["rho"][nf:][bottom], rho_hydro[bottom], rtol=1e-12)
+    np.testing.assert_allclose(a["rho"][nf:][left | right], prho[left | right])
+    np.testing.assert_allclose(a["vol"][nf:], a["vol"][par], rtol=1e-14)   # V_G = V_i
     for corner, xm in ((cl, -px[cl]), (cr, 2 * c.L - px[cr])):
         np.testing.assert_allclose(gx[corner], xm)
         np.testing.assert_allclose(gy[corner], -2 * c.H - py[corner])
         np.testing.assert_allclose(gu[corner], -pu[corner])
         np.testing.assert_allclose(gv[corner], -pv[corner])
         np.testing.assert_allclose(gp[corner], hydro[corner])
-    # a bottom ghost of a hydrostatic particle carries the pressure of its mirror point
+    # a bottom ghost of the initial (hydrostatic) state carries the density of the column
+    # continued to its own depth, rho0 exp(-g y_G/c0^2) (docs/method.md §2.3, §3)
     f0 = sim.fluid()
     a0, _ = with_ghosts(f0, case)
     b = np.nonzero(a0["kind"] == BOTTOM)[0]
-    np.testing.assert_allclose(a0["p"][b], -c.rho0 * c.g * a0["y"][b], rtol=1e-12)
+    np.testing.assert_allclose(a0["rho"][b], c.rho0 * np.exp(-c.g * a0["y"][b] / c.c0 ** 2),
+                               rtol=1e-12)
 
 
 @pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])

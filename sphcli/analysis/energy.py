@@ -10,9 +10,13 @@ in t over [T, 3T] would be biased by about -2 % (the ripple), so the fit regress
 tau = t + sin(2 omega t)/(2 omega), linear in (c, beta) for the known omega. The plain
 straight-line slope is reported alongside (`beta_linear`) for comparison.
 
-Budget (`energy_budget`): E_m(t) - E_m(0) = W_nu(t) + R(t), where W_nu = int P_nu dt is the work
-of the viscous term (recorded by the solver) and R everything else (ghost walls, time stepping,
-particle noise): the numerical dissipation.
+Per period (`per_period_fits`): both fits over each period alone; a run whose E_k-maxima beta
+moves by more than DRIFT_LIMIT between periods is flagged (the decay is not exponential yet).
+
+Budget (`energy_budget`, docs/method.md §5): E_m(t) - E_m(0) = W_nu + W_wall + W_diff + R, the
+works of the viscous term, of the walls (ghost pairs' pressure and compression work: zero for a
+plain mirror, not for the hydrostatic bottom correction) and of the density diffusion, each
+integrated by the solver with the RK4 weights; R is the time integration's error.
 """
 from __future__ import annotations
 
@@ -130,28 +134,71 @@ def effective_reynolds(beta: float, k: float, H: float, g: float) -> float:
     return H * math.sqrt(g * H) / (beta / (4.0 * k * k))
 
 
-def energy_budget(energy: dict) -> dict:
-    """Split E_m(t) - E_m(0) into the viscous work W_nu and the rest (SPEC part 0, "Beyond the paper").
+DRIFT_LIMIT = 0.05    # per-period beta moving by more than 5 % between periods is flagged
 
-    Returns time series (t, dEm, Wnu, rest) and the final values as fractions of E_m(0).
+
+def _work(energy: dict, key: str, like: np.ndarray) -> np.ndarray:
+    """A recorded work series; zeros where a run file predates it (NaN-filled or absent)."""
+    w = np.asarray(energy.get(key, np.zeros_like(like)), dtype=float)
+    return np.where(np.isfinite(w), w, 0.0) if w.size == like.size else np.zeros_like(like)
+
+
+def energy_budget(energy: dict) -> dict:
+    """Split E_m(t) - E_m(0) into the works of the viscous term, the walls and the density
+    diffusion, and the time-integration rest (docs/method.md §5).
+
+    Returns time series (t, dEm, Wnu, Wwall, Wdiff, rest, nonviscous = dEm - Wnu) and the final
+    values as fractions of E_m(0); `numerical_*` is everything but the viscous work.
     """
     t = np.asarray(energy["t"], dtype=float)
     em = np.asarray(energy["Em"], dtype=float)
-    w = np.asarray(energy.get("Wnu", np.zeros_like(em)), dtype=float)
     if em.size == 0:
         raise ValueError("empty energy series")
+    w, ww, wd = (_work(energy, k, em) for k in ("Wnu", "Wwall", "Wdiff"))
     em0 = float(em[0])
     dem = em - em0
-    rest = dem - w
+    nonviscous = dem - w
+    rest = nonviscous - ww - wd
     scale = em0 if em0 != 0 else float("nan")
-    # largest excursion of the numerical part over the run (it need not be monotonic)
-    k = int(np.argmax(np.abs(rest))) if rest.size else 0
+    # largest excursion of the non-viscous part over the run (it need not be monotonic)
+    k = int(np.argmax(np.abs(nonviscous))) if nonviscous.size else 0
+    kr = int(np.argmax(np.abs(rest))) if rest.size else 0
     return dict(
-        t=t, dEm=dem, Wnu=w, rest=rest, Em0=em0,
+        t=t, dEm=dem, Wnu=w, Wwall=ww, Wdiff=wd, rest=rest, nonviscous=nonviscous, Em0=em0,
         dEm_frac=float(dem[-1] / scale), Wnu_frac=float(w[-1] / scale),
-        numerical_frac=float(rest[-1] / scale), numerical_max_frac=float(rest[k] / scale),
+        Wwall_frac=float(ww[-1] / scale), Wdiff_frac=float(wd[-1] / scale),
+        numerical_frac=float(nonviscous[-1] / scale),
+        numerical_max_frac=float(nonviscous[k] / scale),
+        time_integration_frac=float(rest[-1] / scale),
+        time_integration_max_frac=float(rest[kr] / scale),
         viscous_share=float(w[-1] / dem[-1]) + 0.0 if dem[-1] != 0 else float("nan"),
     )
+
+
+def per_period_fits(t, ek, em, period: float, omega: float) -> list[dict]:
+    """beta fitted over each whole period p = 1, 2, ... alone: method 1 on the E_k maxima in
+    [(p-1)T - T/4, pT + T/4] (two or three of them), method 2 on E_m over [(p-1)T, pT]."""
+    t = np.asarray(t, dtype=float)
+    times, values = ek_maxima(t, ek, period)
+    out = []
+    for p in range(1, int(math.floor(t[-1] / period + 1e-9)) + 1):
+        lo, hi = (p - 1) * period, p * period
+        sel = (times >= lo - 0.25 * period) & (times <= hi + 0.25 * period)
+        b1 = float("nan")
+        if sel.sum() >= 2:
+            b1 = float(-np.polyfit(times[sel], np.log(values[sel]), 1)[0])
+        b2 = fit_em_ripple(t, em, omega, lo, hi).beta
+        out.append(dict(period=p, ek_maxima=b1, em_ripple=float(b2)))
+    return out
+
+
+def period_drift(per_period: list[dict], key: str = "ek_maxima") -> float:
+    """Largest relative change of the per-period beta from the first period's (NaN if < 2)."""
+    b = np.array([r[key] for r in per_period], dtype=float)
+    b = b[np.isfinite(b)]
+    if b.size < 2 or b[0] == 0:
+        return float("nan")
+    return float(np.max(np.abs(b[1:] / b[0] - 1.0)))
 
 
 def analyze_energy(run, skip_periods: float = 1.0) -> dict:
@@ -181,6 +228,13 @@ def analyze_energy(run, skip_periods: float = 1.0) -> dict:
         d["beta_over_exact"] = f.beta / beta_x if beta_x > 0 else float("nan")
         d["Re_eff"] = effective_reynolds(f.beta, k, p.H, p.g)
         out[name] = d
+    pp = per_period_fits(t, ek, em, T, om)
+    for r in pp:
+        for key in ("ek_maxima", "em_ripple"):
+            r[f"{key}_over_exact"] = r[key] / beta_x if beta_x > 0 else float("nan")
+    out["per_period"] = pp
+    out["period_drift"] = period_drift(pp)
+    out["drifting"] = bool(out["period_drift"] > DRIFT_LIMIT)
     b = energy_budget(e)
     out["budget"] = {k_: v for k_, v in b.items() if not isinstance(v, np.ndarray)}
     out["Ek_final_ratio"] = float(ek[-1] / ek[0]) if ek[0] > 0 else float("nan")

@@ -47,17 +47,31 @@ def run_label(case) -> str:
             f"H/dx {d.H_dx}, dx/h {d.dx_h:.3g}")
 
 
-def plot_energy_decay(runs, path, log: bool = False, maxima=None) -> Path:
+def plot_energy_decay(runs, path, log: bool = False, maxima=None, arrangement: bool = False) -> Path:
     """E_k/E_k(0) against t sqrt(g/H) for all runs, with the Lighthill (SPEC §3.1) and exact
     linear (§3.3) curves of each distinct physical set-up (paper figs. 5, 10, 12, 16).
 
     `runs` is a list of Run objects; `maxima` an optional list (per run) of (times, values) of
-    the E_k maxima used by the decay fit, drawn as markers.
+    the E_k maxima used by the decay fit, drawn as markers. With `arrangement`, two panels below
+    show the closest-pair distance q_min = r_min/h and the clustering index (docs/method.md §7.3).
     """
     from .. import theory
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    if arrangement:
+        fig, (ax, aq, ac) = plt.subplots(3, 1, figsize=(7.5, 7.6), sharex=True,
+                                         gridspec_kw=dict(height_ratios=[3, 1.3, 1.3]))
+        for run in runs:
+            e, p = run.energy, run.case.physics
+            ts = math.sqrt(p.g / p.H)
+            aq.plot(np.asarray(e["t"]) * ts, np.asarray(e["q_min"]), lw=1.0)
+            ac.plot(np.asarray(e["t"]) * ts, np.asarray(e["clustering"]), lw=1.0)
+        aq.set_ylabel(r"$q_{min} = r_{min}/h$")
+        ac.set_ylabel("pairs closer\nthan dx/2")
+        ac.set_xlabel(r"$t\,\sqrt{g/H}$")
+        aq.set_ylim(bottom=0.0)
+    else:
+        fig, ax = plt.subplots(figsize=(7.5, 4.2))
     t_max = 0.0
     setups = {}
     for n, run in enumerate(runs):
@@ -99,8 +113,9 @@ def plot_energy_decay(runs, path, log: bool = False, maxima=None) -> Path:
 
 
 def plot_energy_budget(runs, budgets, path) -> Path:
-    """E_m - E_m(0), the viscous work W_nu and the rest (numerical dissipation), all / E_m(0),
-    against t sqrt(g/H) (SPEC part 0, "Beyond the paper")."""
+    """E_m - E_m(0) and the works of the viscous term and the walls, all / E_m(0); below, the
+    non-viscous part E_m - E_m(0) - W_nu and the time-integration rest (docs/method.md §5),
+    against t sqrt(g/H)."""
     plt = _plt()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True,
                                  gridspec_kw=dict(height_ratios=[3, 2]))
@@ -112,14 +127,25 @@ def plot_energy_budget(runs, budgets, path) -> Path:
         line, = a1.plot(b["t"] * ts, b["dEm"] / em0, lw=1.1, zorder=3,
                         label=lab + r": $E_m - E_m(0)$")
         a1.plot(b["t"] * ts, b["Wnu"] / em0, "-", lw=5, alpha=0.3, color=line.get_color(),
-                zorder=2, label=lab + r": $W_\nu = \int P_\nu\,dt$ (viscous work)")
-        a2.plot(b["t"] * ts, 100.0 * b["rest"] / em0, lw=1.2, color=line.get_color(), label=lab)
+                zorder=2, label=lab + r": $W_\nu$ (viscous work)")
+        col = line.get_color()
+        a2.plot(b["t"] * ts, 100.0 * b["nonviscous"] / em0, lw=1.2, color=col,
+                label=lab + r": $E_m - E_m(0) - W_\nu$")
+        if np.any(b["Wwall"] != 0):
+            a2.plot(b["t"] * ts, 100.0 * b["Wwall"] / em0, "--", lw=1.0, color=col,
+                    label=lab + r": $W_{wall}$")
+        if np.any(b["Wdiff"] != 0):
+            a2.plot(b["t"] * ts, 100.0 * b["Wdiff"] / em0, "-.", lw=1.0, color=col,
+                    label=lab + r": $W_{diff}$")
+        a2.plot(b["t"] * ts, 100.0 * b["rest"] / em0, ":", lw=1.2, color=col,
+                label=lab + ": time integration")
     a1.set_ylabel(r"energy change $/\,E_m(0)$")
-    a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + $ numerical")
+    a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + W_{wall} + W_{diff} +$ time integration")
     a1.legend(framealpha=0.9)
     a2.axhline(0.0, color="k", lw=0.6)
-    a2.set_ylabel(r"$(E_m - E_m(0) - W_\nu)/E_m(0)$ [%]")
+    a2.set_ylabel(r"non-viscous part $/\,E_m(0)$ [%]")
     a2.set_xlabel(r"$t\,\sqrt{g/H}$")
+    a2.legend(framealpha=0.9, fontsize=7)
     return _save(fig, path)
 
 

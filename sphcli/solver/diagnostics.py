@@ -60,15 +60,17 @@ def check_health(n, X, Y, U, V, RHO, L, H, rho0, band):
     return HEALTHY, -1
 
 
-@nb.njit(cache=True)
-def close_pair_fraction(n, X, Y, nbr_start, nbr, support, close):
-    """Share of the fluid-fluid pairs within `support` that are closer than `close`
-    (clustering / pairing-instability indicator; 0 on an undisturbed lattice with close < dx)."""
+@nb.njit(cache=True, parallel=True)
+def close_pairs(n, X, Y, nbr_start, nbr, support, close):
+    """(share of the fluid-fluid pairs within `support` closer than `close`, the smallest
+    fluid-fluid distance): the clustering / pairing-instability indicators (0 and dx on an
+    undisturbed lattice)."""
     total = 0
     near = 0
+    r2min = support * support
     c2 = close * close
     s2 = support * support
-    for i in range(n):
+    for i in nb.prange(n):
         for k in range(nbr_start[i], nbr_start[i + 1]):
             j = nbr[k]
             if j >= n:
@@ -78,6 +80,7 @@ def close_pair_fraction(n, X, Y, nbr_start, nbr, support, close):
             r2 = dx * dx + dy * dy
             if r2 < s2:
                 total += 1
+                r2min = min(r2min, r2)
                 if r2 < c2:
                     near += 1
-    return near / max(total, 1)
+    return near / max(total, 1), math.sqrt(r2min)

@@ -24,6 +24,34 @@ def density(p, rho0, c0, eos, gamma):
 
 
 @nb.njit(cache=True, inline="always")
+def enthalpy(rho, rho0, c0, eos, gamma):
+    """Barotropic enthalpy w(rho) = int_rho0^rho dp/s (docs/method.md §2.3): hydrostatic
+    balance dp/dy = -rho g is w(rho(y)) = -g y. Linear: c0^2 ln(rho/rho0);
+    Tait: c0^2/(gamma - 1) [(rho/rho0)^(gamma-1) - 1]."""
+    if eos == EOS_TAIT:
+        return c0 * c0 / (gamma - 1.0) * ((rho / rho0) ** (gamma - 1.0) - 1.0)
+    return c0 * c0 * math.log(rho / rho0)
+
+
+@nb.njit(cache=True, inline="always")
+def density_of_enthalpy(w, rho0, c0, eos, gamma):
+    """Inverse of `enthalpy`: linear rho0 exp(w/c0^2); Tait rho0 [1 + (gamma-1) w/c0^2]^(1/(gamma-1))."""
+    if eos == EOS_TAIT:
+        return rho0 * (1.0 + (gamma - 1.0) * w / (c0 * c0)) ** (1.0 / (gamma - 1.0))
+    return rho0 * math.exp(w / (c0 * c0))
+
+
+@nb.njit(cache=True)
+def hydrostatic_density(y, rho0, c0, g, eos, gamma):
+    """Density of the compressible hydrostatic column, surface y = 0 (docs/method.md §2.3):
+    w(rho) = -g y, i.e. rho0 exp(-g y/c0^2) for the linear EOS."""
+    out = np.empty(y.size)
+    for i in range(y.size):
+        out[i] = density_of_enthalpy(-g * y[i], rho0, c0, eos, gamma)
+    return out
+
+
+@nb.njit(cache=True, inline="always")
 def internal_energy(rho, rho0, c0, eos, gamma):
     """Specific energy e(rho) = int_rho0^rho p/s^2 ds (SPEC §9); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
     if eos == EOS_TAIT:

@@ -7,7 +7,7 @@ at every right-hand-side evaluation and never integrated.
 import numba as nb
 import numpy as np
 
-from .eos import density
+from .eos import density_of_enthalpy, enthalpy, pressure
 
 LEFT, RIGHT, BOTTOM, CORNER_LEFT, CORNER_RIGHT = 0, 1, 2, 3, 4
 
@@ -37,15 +37,19 @@ def find_ghost_parents(x, y, n, L, H, band, parent, kind):
 
 
 @nb.njit(cache=True, parallel=True)
-def update_ghosts(X, Y, U, V, P, RHO, VOL, m, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos,
+def update_ghosts(X, Y, U, V, P, RHO, VOL, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos,
                   gamma, hydrostatic):
-    """Write ghost n+k from its parent: mirrored position, free-slip velocity u - 2(u.n)n,
-    pressure p_i + 2 rho0 d_i (g.n) at the bottom (SPEC §6 item 3), rho from the EOS, V = m/rho."""
+    """Write ghost n+k from its parent i (docs/method.md §3): mirrored position, free-slip
+    velocity u - 2(u.n)n, the parent's volume V_G = V_i, and at the bottom (and corners) the
+    density of the compressible hydrostatic column mirrored across the wall,
+    w(rho_G) = w(rho_i) + 2 g d_i with d_i = y_i + H (rho_i exp(2 g d_i/c0^2), linear EOS),
+    p_G = p(rho_G). Side walls, or hydrostatic=False: rho_G = rho_i, p_G = p_i."""
     for k in nb.prange(n_ghost):
         i = parent[k]
         gk = n + k
         wk = kind[k]
-        xg, yg, ug, vg, pg = X[i], Y[i], U[i], V[i], P[i]
+        xg, yg, ug, vg = X[i], Y[i], U[i], V[i]
+        rhog, pg = RHO[i], P[i]
         if wk == LEFT or wk == CORNER_LEFT:
             xg = -X[i]
             ug = -U[i]
@@ -56,13 +60,11 @@ def update_ghosts(X, Y, U, V, P, RHO, VOL, m, n, n_ghost, parent, kind, L, H, rh
             yg = -2.0 * H - Y[i]
             vg = -V[i]
             if hydrostatic:
-                pg = P[i] + 2.0 * rho0 * g * (Y[i] + H)
-        X[gk], Y[gk], U[gk], V[gk], P[gk] = xg, yg, ug, vg, pg
-        if pg == P[i]:
-            RHO[gk] = RHO[i]
-        else:
-            RHO[gk] = density(pg, rho0, c0, eos, gamma)
-        VOL[gk] = m[i] / RHO[gk]
+                w = enthalpy(RHO[i], rho0, c0, eos, gamma) + 2.0 * g * (Y[i] + H)
+                rhog = density_of_enthalpy(w, rho0, c0, eos, gamma)
+                pg = pressure(rhog, rho0, c0, eos, gamma)
+        X[gk], Y[gk], U[gk], V[gk], P[gk], RHO[gk] = xg, yg, ug, vg, pg, rhog
+        VOL[gk] = VOL[i]
 
 
 def ghost_capacity(nx: int, ny: int, band_cells: float) -> int:
@@ -96,7 +98,7 @@ def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, in
         arr[k][:n] = fields[k]
     prepare_stage(F, n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos, c.gamma,
                   c.ghost_hydrostatic)
-    arr["m"][n:] = arr["m"][parent[:g]]
+    arr["m"][n:] = arr["rho"][n:] * arr["vol"][n:]     # m_G = rho_G V_i
     arr["parent"] = np.concatenate([np.arange(n), parent[:g]])
     arr["kind"] = np.concatenate([np.full(n, -1), kind[:g]])
     return arr, n

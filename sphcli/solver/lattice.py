@@ -5,7 +5,7 @@ import numpy as np
 
 from .. import theory
 from .constants import SolverConstants
-from .eos import density_of_pressure
+from .eos import hydrostatic_density
 
 
 def lattice_positions(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarray]:
@@ -18,11 +18,11 @@ def lattice_positions(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarr
 
 
 def initial_state(case, c: SolverConstants) -> dict[str, np.ndarray]:
-    """Positions, potential-flow velocity (SPEC §2.1), hydrostatic density and mass m = rho dx^2 (§2.2)."""
+    """Positions, potential-flow velocity (docs/method.md §2.2), the compressible hydrostatic
+    density rho = w^-1(-g y) (§2.3; rho0 exp(-g y/c0^2) for the linear EOS) and m = rho dx^2."""
     x, y = lattice_positions(case.nx, case.ny, c.dx)
     p = case.physics
     u, v = theory.initial_velocity(x, y, p.epsilon, p.H, p.g, c.L)
-    p_hydro = -c.rho0 * c.g * y
-    rho = density_of_pressure(p_hydro, c.rho0, c.c0, c.eos, c.gamma)
+    rho = hydrostatic_density(y, c.rho0, c.c0, c.g, c.eos, c.gamma)
     m = rho * c.dx * c.dx
     return dict(x=x, y=y, u=np.asarray(u, float), v=np.asarray(v, float), rho=rho, m=m)

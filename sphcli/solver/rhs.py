@@ -13,7 +13,9 @@ Two pair loops give the same sums to round-off:
     reference;
   * `symmetric_rhs`: each pair once, applied to both particles (half list, Newton's third law),
     race-free and deterministic: thread chunk c writes only its own slice of a buffer.
-Both return the viscous power P_nu = sum_i m_i u_i . a_visc,i (SPEC §9) with the pair count.
+Both return, with the pair count, the powers of the energy budget (docs/method.md §5): viscous
+P_nu = sum_i m_i u_i . a_visc,i, wall P_wall (ghost pairs' pressure and compression work) and
+density diffusion P_diff.
 """
 import numba as nb
 
@@ -25,6 +27,11 @@ from .ghosts import update_ghosts
 K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (SPEC §5.1)
 FIELDS = ("x", "y", "u", "v", "rho", "p", "vol", "m")
 X, Y, U, V, RHO, P, VOL, M = range(8)
+# Pairs interact for q^2 < SUPPORT_Q2: just inside 2h, so that lattice pairs lying exactly on the
+# support edge (r = 4 dx at dx/h = 0.5) are left out on every side alike; whether round-off put
+# them in or out made the renormalised Gaussian, whose gradient does not vanish at q = 2, leave
+# a 1e-3..6e-3 g row-to-row imbalance in the still tank (docs/method.md §3.3).
+SUPPORT_Q2 = 4.0 * (1.0 - 1e-9)
 
 
 @nb.njit(cache=True, inline="always")
@@ -37,14 +44,15 @@ def _viscous_factor(viscous_term, nu, rho0):
 def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hydrostatic):
     """p_i and V_i of the fluid from rho_i, then every ghost from its parent (SPEC §6)."""
     update_pressure_and_volume(n, F[RHO], F[P], F[VOL], F[M], rho0, c0, eos, gamma)
-    update_ghosts(F[X], F[Y], F[U], F[V], F[P], F[RHO], F[VOL], F[M], n, n_ghost, parent, kind,
+    update_ghosts(F[X], F[Y], F[U], F[V], F[P], F[RHO], F[VOL], n, n_ghost, parent, kind,
                   L, H, rho0, g, c0, eos, gamma, hydrostatic)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
 def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
-               drho, du, dv, visc_power):
-    """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu)."""
+               drho, du, dv, power):
+    """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu, P_wall,
+    P_diff), the powers of the energy budget (docs/method.md §5); power is a (3, n) work array."""
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
     Ua = F[U]
@@ -53,7 +61,7 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
     RHOa = F[RHO]
     VOLa = F[VOL]
     Ma = F[M]
-    r2_support = 4.0 * h * h
+    r2_support = SUPPORT_Q2 * h * h
     eta2 = 0.01 * h * h
     inv_h = 1.0 / h
     kvisc = _viscous_factor(viscous_term, nu, rho0)
@@ -66,6 +74,7 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
         ax_v = 0.0
         ay_v = 0.0
         diff = 0.0
+        wall = 0.0
         npair = 0
         for kk in range(nbr_start[i], nbr_start[i + 1]):
             j = nbr[kk]
@@ -94,15 +103,19 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
                 ay_v += pij * gy
             if delta > 0.0:
                 diff += 2.0 * (RHOa[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
+            if j >= n:                           # ghost pair: work of the wall, method.md §5
+                wall -= Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)
         inv_rho = 1.0 / rhoi
         axv = kvisc * inv_rho * ax_v
         ayv = kvisc * inv_rho * ay_v
         drho[i] = rhoi * cont - delta * h * c0 * diff
         du[i] = ax_p * inv_rho + axv
         dv[i] = ay_p * inv_rho + ayv - g
-        visc_power[i] = Ma[i] * (ui * axv + vi * ayv)
+        power[0, i] = Ma[i] * (ui * axv + vi * ayv)
+        power[1, i] = VOLa[i] * wall
+        power[2, i] = -VOLa[i] * pi_ * inv_rho * delta * h * c0 * diff   # m p/rho^2 drho_diff/dt
         pairs += npair
-    return pairs, visc_power[:n].sum()
+    return pairs, power[0, :n].sum(), power[1, :n].sum(), power[2, :n].sum()
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
@@ -123,6 +136,8 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     (pressure and viscous force together), 3 diffusion sum (only with delta > 0).
     The viscous power of a fluid pair is K nu rho0 V_i V_j pi_ij u_ij.gradW (both particles'
     m u . a_visc together, since m_i/rho_i = V_i); of a ghost pair, the fluid particle's alone.
+    A ghost pair's pressure and compression work, -V_i V_G (p_G u_i + p_i u_G).gradW, is the
+    wall's work (fluid pairs' cancel exactly; docs/method.md §5): power_chunk[c] = (P_nu, P_wall).
     """
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
@@ -131,7 +146,7 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     Pa = F[P]
     RHOa = F[RHO]
     VOLa = F[VOL]
-    r2_support = 4.0 * h * h
+    r2_support = SUPPORT_Q2 * h * h
     eta2 = 0.01 * h * h
     inv_h = 1.0 / h
     pairs = 0
@@ -140,6 +155,7 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
         buf[o:offsets[c + 1], :] = 0.0
         npair = 0
         power = 0.0
+        wall = 0.0
         for i in range(lo, bounds[c + 1]):
             xi, yi, ui, vi, pi_, rhoi, voli = Xa[i], Ya[i], Ua[i], Va[i], Pa[i], RHOa[i], VOLa[i]
             ii = o + i - lo
@@ -189,21 +205,27 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
                 else:
                     npair += 1
                     power += voli * vj * (ui * wx + vi * wy)
+                    wall -= voli * (Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)) * vj
             buf[ii, 0] += s0
             buf[ii, 1] += s1
             buf[ii, 2] += s2
             if delta > 0.0:
                 buf[ii, 3] += s3
-        power_chunk[c] = kvisc * power
+        power_chunk[c, 0] = kvisc * power
+        power_chunk[c, 1] = wall
         pairs += npair
     return pairs
 
 
 @nb.njit(cache=True, parallel=True)
 def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv):
-    """Sum the chunks' slices per particle and form the derivatives."""
+    """Sum the chunks' slices per particle and form the derivatives; return the power of the
+    density diffusion, sum_i m_i p_i/rho_i^2 (drho_i/dt)_diff (docs/method.md §5)."""
     RHOa = F[RHO]
+    Pa = F[P]
+    VOLa = F[VOL]
     nchunk = bounds.size - 1
+    p_diff = 0.0
     for i in nb.prange(n):
         s0 = s1 = s2 = s3 = 0.0
         for c in range(nchunk):
@@ -218,15 +240,18 @@ def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
         drho[i] = RHOa[i] * s0 - delta * h * c0 * s3
         du[i] = s1 * inv_rho
         dv[i] = s2 * inv_rho - g
+        if delta > 0.0:
+            p_diff -= VOLa[i] * Pa[i] * inv_rho * delta * h * c0 * s3
+    return p_diff
 
 
 @nb.njit(cache=True)
 def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
                   drho, du, dv, bounds, offsets, buf, power_chunk):
     """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
-    directed interactions, counted as in `gather_rhs`, P_nu)."""
+    directed interactions, counted as in `gather_rhs`, P_nu, P_wall, P_diff)."""
     kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term,
                                    delta, bounds, offsets, buf, power_chunk)
-    _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
-    return pairs, power_chunk.sum()
+    p_diff = _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
+    return pairs, power_chunk[:, 0].sum(), power_chunk[:, 1].sum(), p_diff

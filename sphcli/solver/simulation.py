@@ -58,23 +58,25 @@ class Simulation:
         self.nbr = np.zeros(0, np.int32)
         self.build_chunks = chunks = max(1, min(numba.get_num_threads(), n))
         if self.symmetric:
-            self.power_chunk = np.zeros(chunks)
+            self.power_chunk = np.zeros((chunks, 2))
             self.bounds = np.zeros(chunks + 1, np.int64)
             self.offsets = np.zeros(chunks + 1, np.int64)
             self.buf = np.zeros((0, 4 if self.c.delta > 0.0 else 3))
         else:
-            self.visc_power = np.zeros(n)
+            self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
         self.rebuilds = 0
         self.rhs_evaluations = 0
         self._k1_valid = False
-        self.power = 0.0         # viscous power at the current state
+        # powers of the energy budget at the current state (docs/method.md §5)
+        self.power = self.power_wall = self.power_diff = 0.0
         if state is None:
             for row, key in ((X, "x"), (Y, "y"), (U, "u"), (V, "v"), (RHO, "rho"), (M, "m")):
                 self.F[row, :n] = init[key]
             self.y_init = init["y"].copy()
             del init             # before the first list build: it sets the peak memory
-            self.t, self.step, self.w_visc = 0.0, 0, 0.0
+            self.t, self.step = 0.0, 0
+            self.w_visc = self.w_wall = self.w_diff = 0.0
             self._rebuild()
         else:
             del init
@@ -126,7 +128,7 @@ class Simulation:
 
     def _partition(self):
         """Thread chunks with equal numbers of stored pairs, and each chunk's buffer slice."""
-        chunks = self.power_chunk.size
+        chunks = self.power_chunk.shape[0]
         self.bounds = balanced_bounds(self.nbr_start, chunks)
         reach = np.zeros(chunks, np.int64)
         chunk_reach(self.n, self.nbr_start, self.nbr, self.bounds, reach)
@@ -151,7 +153,8 @@ class Simulation:
 
     # -- right-hand side --------------------------------------------------------------------
     def evaluate(self):
-        """Derivatives at the current state (fills du, dv, drho; sets self.power, self.pairs)."""
+        """Derivatives at the current state (fills du, dv, drho; sets self.pairs and the powers
+        self.power (viscous), self.power_wall, self.power_diff)."""
         c, n, F = self.c, self.n, self.F
         if c.skin <= 0.0 or 2.0 * diag.max_displacement(n, F[X], F[Y], self.xb, self.yb) > c.skin:
             self._rebuild()
@@ -160,11 +163,11 @@ class Simulation:
         args = (F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
                 c.viscous_term, c.delta, self.drho, self.du, self.dv)
         if self.symmetric:
-            pairs, power = symmetric_rhs(*args, self.bounds, self.offsets, self.buf,
-                                         self.power_chunk)
+            out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk)
         else:
-            pairs, power = gather_rhs(*args, self.visc_power)
-        self.pairs, self.power = int(pairs), float(power)
+            out = gather_rhs(*args, self.power_work)
+        self.pairs = int(out[0])
+        self.power, self.power_wall, self.power_diff = (float(p) for p in out[1:])
         self.rhs_evaluations += 1
 
     def ensure_derivatives(self):
@@ -178,23 +181,30 @@ class Simulation:
         return time_step(self.c, self.cfl, diag.max_speed(self.n, self.U, self.V))
 
     def advance(self, dt: float):
-        """One classical RK4 step of size dt; the viscous work W_nu is integrated with it."""
+        """One classical RK4 step of size dt; the works W_nu, W_wall, W_diff are integrated with
+        it, with the same weights."""
         n, F = self.n, self.F
         self.ensure_derivatives()
         save_base(n, F, self.base)
-        powers = [self.power]
+        powers = [self._powers()]
         for w_acc, dt_stage, first in ((1.0, 0.5 * dt, True), (2.0, 0.5 * dt, False),
                                        (2.0, dt, False)):
             rk4_stage(n, self.F, self.du, self.dv, self.drho, self.base, self.acc, w_acc, dt_stage,
                       first)
             self.evaluate()
-            powers.append(self.power)
+            powers.append(self._powers())
         rk4_final(n, self.F, self.du, self.dv, self.drho, self.base, self.acc, dt)
-        self.w_visc += dt / 6.0 * (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3])
+        w = dt / 6.0 * (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3])
+        self.w_visc += float(w[0])
+        self.w_wall += float(w[1])
+        self.w_diff += float(w[2])
         self.t_prev = self.t
         self.t += dt
         self.step += 1
         self._k1_valid = False
+
+    def _powers(self) -> np.ndarray:
+        return np.array((self.power, self.power_wall, self.power_diff))
 
     def check_health(self):
         c = self.c
@@ -211,16 +221,26 @@ class Simulation:
     # -- observables ------------------------------------------------------------------------
     def clustering_index(self) -> float:
         """Share of fluid pairs (r < 2h) closer than dx/2 in the current Verlet list."""
-        return float(diag.close_pair_fraction(self.n, self.X, self.Y, self.nbr_start, self.nbr,
-                                              2.0 * self.c.h, 0.5 * self.c.dx))
+        return self.arrangement()[1]
+
+    def arrangement(self) -> tuple[float, float]:
+        """(q_min, clustering): the closest fluid pair's distance over h, and the share of fluid
+        pairs (r < 2h) closer than dx/2 (docs/method.md §7.3)."""
+        frac, rmin = diag.close_pairs(self.n, self.X, self.Y, self.nbr_start, self.nbr,
+                                      2.0 * self.c.h, 0.5 * self.c.dx)
+        return float(rmin / self.c.h), float(frac)
 
     def energies(self) -> dict[str, float]:
-        """E_k, E_p, E_c (= E_c - E_c(0) with E_c measured from rho0), E_m, P_nu, W_nu (SPEC §9)."""
+        """E_k, E_p, E_c (measured from rho0), the powers and works of the budget and the
+        arrangement (docs/method.md §5, §7.3)."""
         c, n = self.c, self.n
         self.ensure_derivatives()
         ek, ep, ec = diag.energies(n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
                                    self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
-        return dict(t=self.t, Ek=ek, Ep=ep, Ec=ec, Pnu=self.power, Wnu=self.w_visc)
+        q_min, clustering = self.arrangement()
+        return dict(t=self.t, Ek=ek, Ep=ep, Ec=ec, Pnu=self.power, Wnu=self.w_visc,
+                    Pwall=self.power_wall, Wwall=self.w_wall, Pdiff=self.power_diff,
+                    Wdiff=self.w_diff, q_min=q_min, clustering=clustering)
 
     def fluid(self, copy: bool = True) -> dict[str, np.ndarray]:
         """The fluid particle fields x, y, u, v, rho, p, m: copies, or (copy=False) views that
@@ -242,7 +262,8 @@ class Simulation:
         arrays.update(y_init=self.y_init, xb=self.xb, yb=self.yb)
         if copy:
             arrays = {k: v.copy() for k, v in arrays.items()}
-        return dict(arrays=arrays, t=self.t, step=self.step, w_visc=self.w_visc)
+        return dict(arrays=arrays, t=self.t, step=self.step, w_visc=self.w_visc,
+                    w_wall=self.w_wall, w_diff=self.w_diff)
 
     def _restore(self, state: dict):
         a, n = state["arrays"], self.n
@@ -257,3 +278,5 @@ class Simulation:
         self.X[:n], self.Y[:n] = a["x"], a["y"]
         self._prepare_stage()
         self.t, self.step, self.w_visc = float(state["t"]), int(state["step"]), float(state["w_visc"])
+        self.w_wall = float(state.get("w_wall", 0.0))
+        self.w_diff = float(state.get("w_diff", 0.0))

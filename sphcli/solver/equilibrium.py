@@ -1,0 +1,54 @@
+"""Discrete equilibrium of the still tank: the t = 0 residual and the wall's stiffness
+(docs/method.md §3.3). Both are measured on the solver's own right-hand side."""
+from __future__ import annotations
+
+import numpy as np
+
+from .simulation import Simulation
+
+
+def still_case(case):
+    """The same tank, kernel and resolution at rest (epsilon = 0)."""
+    physics = case.physics.model_copy(update={"epsilon": 0.0})
+    return case.model_copy(update={"physics": physics})
+
+
+def hydrostatic_residual(case) -> dict:
+    """Vertical acceleration (pressure + gravity) of a still tank at t = 0, in units of g.
+
+    Returns max |a_y|/g below the top 2h ("bulk", the wall included) and in the top 2h
+    ("surface", where the kernel support is truncated), and the bottom row's mean a_y/g.
+    """
+    sim = Simulation(still_case(case))
+    sim.evaluate()
+    n, c = sim.n, sim.c
+    y = sim.Y[:n]
+    ay = sim.dv / c.g
+    top = y > -2.0 * c.h
+    bottom = y < y.min() + 0.5 * c.dx
+    return dict(bulk=float(np.abs(ay[~top]).max()), surface=float(np.abs(ay[top]).max()),
+                bottom_row=float(ay[bottom].mean()))
+
+
+def wall_force(case, shifts=(0.1, 0.2, 0.4)) -> dict[float, float]:
+    """Net vertical force on the bottom row of a still tank, per unit weight of the row, when
+    the row is moved `shift`*dx towards the bottom wall with every density frozen.
+    Positive: the wall pushes the row back (repulsive). The t = 0 imbalance is subtracted."""
+    sim = Simulation(still_case(case))
+    n, c = sim.n, sim.c
+    y0 = sim.Y[:n].copy()
+    bottom = y0 < y0.min() + 0.5 * c.dx
+    m = sim.m[:n]
+
+    def force():
+        sim.evaluate()
+        return float((m[bottom] * sim.dv[bottom]).sum() / (m[bottom].sum() * c.g))
+
+    f0 = force()
+    out = {}
+    for s in shifts:
+        sim.Y[:n] = y0 - s * c.dx * bottom
+        sim._rebuild()
+        out[s] = force() - f0
+    sim.Y[:n] = y0
+    return out
