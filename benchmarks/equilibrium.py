@@ -4,7 +4,7 @@
 
 Prints, in units of g: max |a_y| below the top 2h and in the top 2h, the bottom row's mean a_y
 at t = 0, and the net force on the bottom row moved 0.1, 0.2, 0.4 dx towards the wall with
-densities frozen (positive: repulsive). docs/method.md §3.3 says what they mean.
+densities frozen (positive: repulsive). docs/method.md §6.3 says what they mean.
 """
 import argparse
 

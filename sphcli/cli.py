@@ -186,7 +186,8 @@ def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quie
     _set_threads(threads or case.solver.threads)
     warn = _preflight_warnings(case)
     for w in warn:
-        err_console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, emoji=False)
+        err_console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, emoji=False,
+                          soft_wrap=True)
 
     vtu = None
     if case.output.vtu:
@@ -278,6 +279,11 @@ def _preflight_warnings(case) -> list[str]:
                        f"{total / 2**30:.1f} GiB")
     except (ValueError, OSError, AttributeError):
         pass
+    from .solver.equilibrium import wall_warning
+
+    wall = wall_warning(case)
+    if wall:
+        out.append(wall)
     return out
 
 

@@ -183,10 +183,10 @@ def energy(
 ):
     """Decay rate, energy budget and E_k/E_k(0) figure of one or more runs.
 
-    Fits beta both ways of docs/method.md §6 (E_k maxima; ln E_m after --skip periods), over the
+    Fits beta both ways of docs/method.md §9.3 (E_k maxima; ln E_m after --skip periods), over the
     whole run and over each period, and reports beta/beta_Lighthill, beta/beta_exact and Re_eff;
     splits E_m(t) - E_m(0) into the works of the viscous term, the walls and the density
-    diffusion and the time-integration rest, as fractions of E_m(0) (method.md §5).
+    diffusion and the time-integration rest, as fractions of E_m(0) (method.md §9.2).
     """
     from .analysis.energy import analyze_energy, energy_budget
 
@@ -229,7 +229,7 @@ def energy(
 
     from .kernels import KERNELS
 
-    tab = Table(title="Decay rate β (docs/method.md §6) against Lighthill and the exact linear "
+    tab = Table(title="Decay rate β (docs/method.md §9.3) against Lighthill and the exact linear "
                       "solution",
                 title_style="bold", box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
     for col in ("run", "kernel", "Re", "H/dx", "dx/h", "periods", "fit", "β/β_L", "β/β_ex",
@@ -247,7 +247,7 @@ def energy(
     console.print(tab)
     console.print(f"E_k max: ln E_k at its maxima t ≈ nT/2; E_m fit: ln E_m on t > {skip:g} T "
                   "with the ripple model ln E_m = c - β(t + sin 2ωt / 2ω); β_ex: exact "
-                  "linear (docs/method.md §6.2); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False,
+                  "linear (docs/method.md §3.3); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False,
                   soft_wrap=False)
     ptab = Table(title="β/β_ex per period (E_k maxima / E_m fit)", title_style="bold",
                  box=box.SIMPLE_HEAD)
@@ -271,7 +271,7 @@ def energy(
     for n in notes:
         console.print(f"[yellow]note:[/] {n}", highlight=False)
     btab = Table(title="Energy budget at the last output, fractions of E_m(0) "
-                       "(docs/method.md §5)", title_style="bold", box=box.SIMPLE_HEAD,
+                       "(docs/method.md §9.2)", title_style="bold", box=box.SIMPLE_HEAD,
                  padding=(0, 1, 0, 0), pad_edge=False)
     for col in ("run", "ΔE_m", "W_ν", "W_wall", "W_diff", "time int.", "non-visc.",
                 "W_ν/ΔE_m"):

@@ -48,7 +48,7 @@ def test_ghosts_mirror_positions_velocities_and_pressures_at_walls_and_corners()
     par = a["parent"][nf:]
     gx, gy, gu, gv, gp = (a[k][nf:] for k in ("x", "y", "u", "v", "p"))
     px, py, pu, pv, pp = (a[k][par] for k in ("x", "y", "u", "v", "p"))
-    # docs/method.md §3: the compressible hydrostatic column mirrored, rho_G = rho_i e^{2 g d/c0^2}
+    # docs/method.md §6.2: the compressible hydrostatic column mirrored, rho_G = rho_i e^{2 g d/c0^2}
     prho = a["rho"][par]
     rho_hydro = prho * np.exp(2.0 * c.g * (py + c.H) / c.c0 ** 2)
     hydro = c.c0 ** 2 * (rho_hydro - c.rho0)
@@ -75,7 +75,7 @@ def test_ghosts_mirror_positions_velocities_and_pressures_at_walls_and_corners()
         np.testing.assert_allclose(gv[corner], -pv[corner])
         np.testing.assert_allclose(gp[corner], hydro[corner])
     # a bottom ghost of the initial (hydrostatic) state carries the density of the column
-    # continued to its own depth, rho0 exp(-g y_G/c0^2) (docs/method.md §2.3, §3)
+    # continued to its own depth, rho0 exp(-g y_G/c0^2) (docs/method.md §2.2, §6.2)
     f0 = sim.fluid()
     a0, _ = with_ghosts(f0, case)
     b = np.nonzero(a0["kind"] == BOTTOM)[0]

@@ -13,7 +13,7 @@ straight-line slope is reported alongside (`beta_linear`) for comparison.
 Per period (`per_period_fits`): both fits over each period alone; a run whose E_k-maxima beta
 moves by more than DRIFT_LIMIT between periods is flagged (the decay is not exponential yet).
 
-Budget (`energy_budget`, docs/method.md §5): E_m(t) - E_m(0) = W_nu + W_wall + W_diff + R, the
+Budget (`energy_budget`, docs/method.md §9.2): E_m(t) - E_m(0) = W_nu + W_wall + W_diff + R, the
 works of the viscous term, of the walls (ghost pairs' pressure and compression work: zero for a
 plain mirror, not for the hydrostatic bottom correction) and of the density diffusion, each
 integrated by the solver with the RK4 weights; R is the time integration's error.
@@ -145,7 +145,7 @@ def _work(energy: dict, key: str, like: np.ndarray) -> np.ndarray:
 
 def energy_budget(energy: dict) -> dict:
     """Split E_m(t) - E_m(0) into the works of the viscous term, the walls and the density
-    diffusion, and the time-integration rest (docs/method.md §5).
+    diffusion, and the time-integration rest (docs/method.md §9.2).
 
     Returns time series (t, dEm, Wnu, Wwall, Wdiff, rest, nonviscous = dEm - Wnu) and the final
     values as fractions of E_m(0); `numerical_*` is everything but the viscous work.

@@ -53,7 +53,7 @@ def plot_energy_decay(runs, path, log: bool = False, maxima=None, arrangement: b
 
     `runs` is a list of Run objects; `maxima` an optional list (per run) of (times, values) of
     the E_k maxima used by the decay fit, drawn as markers. With `arrangement`, two panels below
-    show the closest-pair distance q_min = r_min/h and the clustering index (docs/method.md §7.3).
+    show the closest-pair distance q_min = r_min/h and the clustering index (docs/method.md §8.2).
     """
     from .. import theory
 
@@ -114,7 +114,7 @@ def plot_energy_decay(runs, path, log: bool = False, maxima=None, arrangement: b
 
 def plot_energy_budget(runs, budgets, path) -> Path:
     """E_m - E_m(0) and the works of the viscous term and the walls, all / E_m(0); below, the
-    non-viscous part E_m - E_m(0) - W_nu and the time-integration rest (docs/method.md §5),
+    non-viscous part E_m - E_m(0) - W_nu and the time-integration rest (docs/method.md §9.2),
     against t sqrt(g/H)."""
     plt = _plt()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True,

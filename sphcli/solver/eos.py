@@ -25,7 +25,7 @@ def density(p, rho0, c0, eos, gamma):
 
 @nb.njit(cache=True, inline="always")
 def enthalpy(rho, rho0, c0, eos, gamma):
-    """Barotropic enthalpy w(rho) = int_rho0^rho dp/s (docs/method.md §2.3): hydrostatic
+    """Barotropic enthalpy w(rho) = int_rho0^rho dp/s (docs/method.md §2.2): hydrostatic
     balance dp/dy = -rho g is w(rho(y)) = -g y. Linear: c0^2 ln(rho/rho0);
     Tait: c0^2/(gamma - 1) [(rho/rho0)^(gamma-1) - 1]."""
     if eos == EOS_TAIT:
@@ -43,7 +43,7 @@ def density_of_enthalpy(w, rho0, c0, eos, gamma):
 
 @nb.njit(cache=True)
 def hydrostatic_density(y, rho0, c0, g, eos, gamma):
-    """Density of the compressible hydrostatic column, surface y = 0 (docs/method.md §2.3):
+    """Density of the compressible hydrostatic column, surface y = 0 (docs/method.md §2.2):
     w(rho) = -g y, i.e. rho0 exp(-g y/c0^2) for the linear EOS."""
     out = np.empty(y.size)
     for i in range(y.size):

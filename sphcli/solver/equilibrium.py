@@ -1,5 +1,5 @@
 """Discrete equilibrium of the still tank: the t = 0 residual and the wall's stiffness
-(docs/method.md §3.3). Both are measured on the solver's own right-hand side."""
+(docs/method.md §6.3). Both are measured on the solver's own right-hand side."""
 from __future__ import annotations
 
 import numpy as np
@@ -52,3 +52,21 @@ def wall_force(case, shifts=(0.1, 0.2, 0.4)) -> dict[float, float]:
         out[s] = force() - f0
     sim.Y[:n] = y0
     return out
+
+
+def wall_warning(case, shifts=(0.1, 0.2, 0.4)) -> str | None:
+    """One line when the bottom wall does not push a displaced bottom row back for the case's
+    kernel, dx/h and EOS (measured on a small still tank, at least three supports deep), or
+    None. docs/method.md §6.3."""
+    from math import ceil
+
+    d = case.discretization
+    H_dx = max(16, int(ceil(3 * 2.0 / d.dx_h)))
+    small = case.model_copy(update={"discretization": d.model_copy(update={"H_dx": H_dx})})
+    f = wall_force(small, shifts)
+    s, worst = min(f.items(), key=lambda kv: kv[1])
+    if worst > 0.0:
+        return None
+    return (f"the bottom wall is not repulsive for {d.kernel} at dx/h = {d.dx_h:g}: a bottom row "
+            f"moved {s:g} dx towards it feels {worst:+.3g} of its weight (docs/method.md §6.3); "
+            "particles may cross the bottom")

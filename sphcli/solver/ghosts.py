@@ -39,7 +39,7 @@ def find_ghost_parents(x, y, n, L, H, band, parent, kind):
 @nb.njit(cache=True, parallel=True)
 def update_ghosts(X, Y, U, V, P, RHO, VOL, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos,
                   gamma, hydrostatic):
-    """Write ghost n+k from its parent i (docs/method.md §3): mirrored position, free-slip
+    """Write ghost n+k from its parent i (docs/method.md §6): mirrored position, free-slip
     velocity u - 2(u.n)n, the parent's volume V_G = V_i, and at the bottom (and corners) the
     density of the compressible hydrostatic column mirrored across the wall,
     w(rho_G) = w(rho_i) + 2 g d_i with d_i = y_i + H (rho_i exp(2 g d_i/c0^2), linear EOS),

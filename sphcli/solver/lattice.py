@@ -18,7 +18,7 @@ def lattice_positions(nx: int, ny: int, dx: float) -> tuple[np.ndarray, np.ndarr
 
 
 def initial_state(case, c: SolverConstants) -> dict[str, np.ndarray]:
-    """Positions, potential-flow velocity (docs/method.md §2.2), the compressible hydrostatic
+    """Positions, potential-flow velocity (docs/method.md §2.1), the compressible hydrostatic
     density rho = w^-1(-g y) (§2.3; rho0 exp(-g y/c0^2) for the linear EOS) and m = rho dx^2."""
     x, y = lattice_positions(case.nx, case.ny, c.dx)
     p = case.physics

@@ -13,7 +13,7 @@ Two pair loops give the same sums to round-off:
     reference;
   * `symmetric_rhs`: each pair once, applied to both particles (half list, Newton's third law),
     race-free and deterministic: thread chunk c writes only its own slice of a buffer.
-Both return, with the pair count, the powers of the energy budget (docs/method.md §5): viscous
+Both return, with the pair count, the powers of the energy budget (docs/method.md §9.2): viscous
 P_nu = sum_i m_i u_i . a_visc,i, wall P_wall (ghost pairs' pressure and compression work) and
 density diffusion P_diff.
 """
@@ -30,7 +30,7 @@ X, Y, U, V, RHO, P, VOL, M = range(8)
 # Pairs interact for q^2 < SUPPORT_Q2: just inside 2h, so that lattice pairs lying exactly on the
 # support edge (r = 4 dx at dx/h = 0.5) are left out on every side alike; whether round-off put
 # them in or out made the renormalised Gaussian, whose gradient does not vanish at q = 2, leave
-# a 1e-3..6e-3 g row-to-row imbalance in the still tank (docs/method.md §3.3).
+# a 1e-3..6e-3 g row-to-row imbalance in the still tank (docs/method.md §6.3).
 SUPPORT_Q2 = 4.0 * (1.0 - 1e-9)
 
 
@@ -52,7 +52,7 @@ def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hy
 def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
                drho, du, dv, power):
     """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu, P_wall,
-    P_diff), the powers of the energy budget (docs/method.md §5); power is a (3, n) work array."""
+    P_diff), the powers of the energy budget (docs/method.md §9.2); power is a (3, n) work array."""
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
     Ua = F[U]
@@ -103,7 +103,7 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
                 ay_v += pij * gy
             if delta > 0.0:
                 diff += 2.0 * (RHOa[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
-            if j >= n:                           # ghost pair: work of the wall, method.md §5
+            if j >= n:                           # ghost pair: work of the wall, method.md §9.2
                 wall -= Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)
         inv_rho = 1.0 / rhoi
         axv = kvisc * inv_rho * ax_v
@@ -137,7 +137,7 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     The viscous power of a fluid pair is K nu rho0 V_i V_j pi_ij u_ij.gradW (both particles'
     m u . a_visc together, since m_i/rho_i = V_i); of a ghost pair, the fluid particle's alone.
     A ghost pair's pressure and compression work, -V_i V_G (p_G u_i + p_i u_G).gradW, is the
-    wall's work (fluid pairs' cancel exactly; docs/method.md §5): power_chunk[c] = (P_nu, P_wall).
+    wall's work (fluid pairs' cancel exactly; docs/method.md §9.2): power_chunk[c] = (P_nu, P_wall).
     """
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
@@ -220,7 +220,7 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
 @nb.njit(cache=True, parallel=True)
 def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv):
     """Sum the chunks' slices per particle and form the derivatives; return the power of the
-    density diffusion, sum_i m_i p_i/rho_i^2 (drho_i/dt)_diff (docs/method.md §5)."""
+    density diffusion, sum_i m_i p_i/rho_i^2 (drho_i/dt)_diff (docs/method.md §9.2)."""
     RHOa = F[RHO]
     Pa = F[P]
     VOLa = F[VOL]

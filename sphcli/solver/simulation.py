@@ -68,7 +68,7 @@ class Simulation:
         self.rebuilds = 0
         self.rhs_evaluations = 0
         self._k1_valid = False
-        # powers of the energy budget at the current state (docs/method.md §5)
+        # powers of the energy budget at the current state (docs/method.md §9.2)
         self.power = self.power_wall = self.power_diff = 0.0
         if state is None:
             for row, key in ((X, "x"), (Y, "y"), (U, "u"), (V, "v"), (RHO, "rho"), (M, "m")):
@@ -225,14 +225,14 @@ class Simulation:
 
     def arrangement(self) -> tuple[float, float]:
         """(q_min, clustering): the closest fluid pair's distance over h, and the share of fluid
-        pairs (r < 2h) closer than dx/2 (docs/method.md §7.3)."""
+        pairs (r < 2h) closer than dx/2 (docs/method.md §8.2)."""
         frac, rmin = diag.close_pairs(self.n, self.X, self.Y, self.nbr_start, self.nbr,
                                       2.0 * self.c.h, 0.5 * self.c.dx)
         return float(rmin / self.c.h), float(frac)
 
     def energies(self) -> dict[str, float]:
         """E_k, E_p, E_c (measured from rho0), the powers and works of the budget and the
-        arrangement (docs/method.md §5, §7.3)."""
+        arrangement (docs/method.md §9.2, §7.3)."""
         c, n = self.c, self.n
         self.ensure_derivatives()
         ek, ep, ec = diag.energies(n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
