@@ -12,7 +12,9 @@ import pytest
 
 from sphcli.runfile import open_run
 
-OVERRIDES = ["--set", "discretization.H_dx=16", "--set", "time.periods=1.5",
+# ~850 steps, a checkpoint (and run.h5 rewrite) every 13: the run's progress is visible from
+# outside at that granularity
+OVERRIDES = ["--set", "discretization.H_dx=16", "--set", "time.periods=3",
              "--set", "output.checkpoint_every_steps=13", "--set", "output.snapshot_every=0.25"]
 
 
@@ -36,20 +38,43 @@ def reference(tmp_path_factory):
     return out
 
 
+def _checkpoint_step(out):
+    """Step of the last checkpoint written (-1 before the first); each file is replaced whole
+    by a rename, so a reader sees the previous or the new one."""
+    try:
+        with h5py.File(out / "checkpoint.h5", "r") as f:
+            return int(f["checkpoint"].attrs["step"])
+    except (OSError, KeyError):
+        return -1
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_kill_9_at_a_random_moment_then_resume_ends_bit_for_bit_as_uninterrupted(
         tmp_path, reference, seed):
+    """The kill lands mid-run for every seed: once the checkpoint shows a random step between
+    1/5 and 1/2 of the run, SIGKILL follows within a random 0-20 ms (a random moment of the
+    next checkpoint interval), so at least half the run (~400 steps, a second or more) is
+    still ahead whatever the machine's speed or load."""
     out = tmp_path / "killed"
+    end = _final_state(reference)["step"]
+    rng = random.Random(seed)
+    target = rng.randint(end // 5, end // 2)
     p = _run(out)
     deadline = time.time() + 300
-    while not (out / "checkpoint.h5").exists() and time.time() < deadline:
-        time.sleep(0.05)
-    time.sleep(random.Random(seed).uniform(0.0, 2.5))
+    while _checkpoint_step(out) < target:
+        assert p.poll() is None, f"the run ended before step {target}: {p.communicate()[1]}"
+        assert time.time() < deadline, "no progress in 300 s"
+        time.sleep(0.005)
+    time.sleep(rng.uniform(0.0, 0.02))
     p.send_signal(signal.SIGKILL)
     p.communicate(timeout=60)
+    assert p.returncode == -signal.SIGKILL
     run = open_run(out)                      # the killed run's file opens ...
-    assert run.attrs["status"] in ("running", "finished")
+    assert run.attrs["status"] == "running"  # ... and the kill came before the end
+    killed_at = run.checkpoint()["state"]["step"]
+    assert target <= killed_at < end
+    assert run.energy["step"][-1] < end      # run.h5 may lead the checkpoint by one interval
     for index, _t, _s in run.snapshot_index():   # ... and every listed snapshot is complete
         assert run.snapshot(index)["x"].size == run.case.n_fluid
     r = _run(out, "--resume")
