@@ -52,9 +52,9 @@ def test_analytic_derivatives_match_central_finite_differences(name):
 
 def test_second_derivative_zeros_are_one_half_for_wc2_and_sqrt2_over_3_for_rgk():
     assert Kernel("wendland_c2").second_derivative_zero() == pytest.approx(0.5, abs=1e-12)
-    assert Kernel("renormalized_gaussian").second_derivative_zero() == pytest.approx(
-        math.sqrt(2) / 3, abs=1e-12)
-    assert math.sqrt(2) / 3 == pytest.approx(0.4714045, abs=1e-7)
+    rgk_zero = Kernel("renormalized_gaussian").second_derivative_zero()
+    assert rgk_zero == pytest.approx(math.sqrt(2) / 3, abs=1e-12)
+    assert rgk_zero == pytest.approx(0.4714045, abs=1e-7)       # the value SPEC prints
 
 
 def test_normalisation_constants_A_and_alpha_d():
@@ -62,7 +62,7 @@ def test_normalisation_constants_A_and_alpha_d():
     assert A == pytest.approx(0.7170822, abs=5e-8)
     assert A == pytest.approx(9 / (4 * math.pi * (1 - 10 * math.exp(-9))), rel=1e-14)
     assert KERNELS["wendland_c2"].sigma == pytest.approx(7 / (4 * math.pi), rel=1e-14)
-    assert 7 / (4 * math.pi) == pytest.approx(0.557042, abs=5e-7)
+    assert KERNELS["wendland_c2"].sigma == pytest.approx(0.557042, abs=5e-7)   # the value SPEC prints
 
 
 def test_kernel_values_at_zero():
