@@ -26,7 +26,8 @@ def test_smoke_run_writes_the_documented_run_file(tmp_path):
         e = f["energy"]
         for k in ("t", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu"):
             assert e[k].dtype == np.float64 and e[k].ndim == 1 and e[k].size == e["t"].size
-        np.testing.assert_allclose(e["Em"][()], e["Ek"][()] + e["Ep"][()] + e["Ec"][()])
+        em, wnu = e["Em"][()], e["Wnu"][()]   # E_m loses W_nu (measured: to 0.16 % of E_m(0))
+        assert em[-1] < 0.97 * em[0] and abs((em[-1] - em[0]) - wnu[-1]) < 4e-3 * em[0]
         assert np.all(np.diff(e["t"][()]) > 0) and np.all(e["Pnu"][()] <= 0)
         snaps = sorted(f["snapshots"])
         times = [f["snapshots"][s].attrs["t"] / case.period for s in snaps]
