@@ -20,11 +20,13 @@ from pathlib import Path
 from typing import Any, Callable, Optional
 
 SUMMARY_FILE = "summary.json"
-SUMMARY_VERSION = 1
+SUMMARY_VERSION = 2   # 2: wall work, time-integration rest, per-period beta, arrangement history
 FITS = ("ek_maxima", "em_ripple")
 LAST_GOOD = 999999       # snapshot index of the last good state of an unstable run
 METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_frac", "Wnu_frac",
-               "numerical_frac", "viscous_share", "noise_index", "clustering", "snapshot_periods")
+               "numerical_frac", "viscous_share", "noise_index", "clustering", "snapshot_periods",
+               "Wwall_frac", "time_integration_frac", "period_drift", "per_period", "q_min_min",
+               "clustering_max", "rdf_peak", "inner_share")
 KERNEL_ORDER = ("wendland_c2", "renormalized_gaussian")
 
 
@@ -74,8 +76,18 @@ def run_summary(run_dir: str | Path) -> dict:
         for k in ("beta_over_lighthill", "beta_over_exact", "Re_eff"):
             out[k] = e["ek_maxima"].get(k)
         out["beta_lighthill"], out["beta_exact"] = e.get("beta_lighthill"), e.get("beta_exact")
-        for k in ("dEm_frac", "Wnu_frac", "numerical_frac", "viscous_share"):
+        for k in ("dEm_frac", "Wnu_frac", "numerical_frac", "viscous_share", "Wwall_frac",
+                  "time_integration_frac"):
             out[k] = e["budget"].get(k)
+        out["period_drift"] = e.get("period_drift")
+        out["per_period"] = [q.get("ek_maxima_over_exact") for q in e.get("per_period", [])]
+        import numpy as np
+
+        qm = np.asarray(run.energy.get("q_min", []), dtype=float)
+        cl = np.asarray(run.energy.get("clustering", []), dtype=float)
+        if qm.size and np.isfinite(qm).any():
+            out["q_min_min"] = float(np.nanmin(qm))
+            out["clustering_max"] = float(np.nanmax(cl))
         for f in FITS:
             if e[f].get("note"):
                 out["notes"].append(f"{f}: {e[f]['note']}")
@@ -96,10 +108,16 @@ def run_summary(run_dir: str | Path) -> dict:
             from .analysis.rdf import analyze_rdf
 
             try:
-                out["clustering"] = analyze_rdf(run, idx)["clustering"]
+                rdf = analyze_rdf(run, idx)
             except AnalysisError:
-                out["clustering"] = analyze_rdf(run, idx, all_particles=True)["clustering"]
+                rdf = analyze_rdf(run, idx, all_particles=True)
                 out["notes"].append("clustering over all particles (none lie 2h from walls and surface)")
+            out["clustering"] = rdf["clustering"]
+            out["inner_share"] = rdf["inner_share"]
+            import numpy as np
+
+            ring = (rdf["q"] > 0.75 * d.dx_h) & (rdf["q"] < 1.25 * d.dx_h)   # first lattice ring
+            out["rdf_peak"] = float(np.nanmax(rdf["rho_r"][ring])) if ring.any() else None
         except Exception as exc:
             out["notes"].append(f"rdf analysis failed: {type(exc).__name__}: {exc}")
     else:
@@ -468,8 +486,9 @@ def format_seconds(s) -> str:
 
 
 TABLE_COLUMNS = ("run", "status", "kernel", "Re", "H/dx", "dx/h", "particles", "β/β_L", "β/β_exact",
-                 "Re_eff", "viscous W_ν/E_m(0)", "numerical/E_m(0)", "vorticity noise N_ω",
-                 "clustering", "wall time")
+                 "Re_eff", "viscous W_ν/E_m(0)", "numerical/E_m(0)", "walls W_wall/E_m(0)",
+                 "β drift per period", "vorticity noise N_ω", "clustering", "first rdf peak",
+                 "min q_min", "max clustering", "wall time")
 
 
 def table_rows(rows: list[Row], fit: str) -> list[list[str]]:
@@ -482,8 +501,11 @@ def table_rows(rows: list[Row], fit: str) -> list[list[str]]:
             str(r.get("n_fluid", "-")),
             _f(r.metric("beta_over_lighthill", fit)), _f(r.metric("beta_over_exact", fit)),
             _f(r.metric("Re_eff", fit), "{:.1f}"), _pct(r.metric("Wnu_frac", fit)),
-            _pct(r.metric("numerical_frac", fit)), _f(r.metric("noise_index", fit), "{:.3e}"),
-            _f(r.metric("clustering", fit), "{:.3e}"), format_seconds(r.wall_time)])
+            _pct(r.metric("numerical_frac", fit)), _pct(r.get("Wwall_frac")),
+            _pct(r.get("period_drift")), _f(r.metric("noise_index", fit), "{:.3e}"),
+            _f(r.metric("clustering", fit), "{:.3e}"), _f(r.get("rdf_peak"), "{:.1f}"),
+            _f(r.get("q_min_min"), "{:.3f}"), _f(r.get("clustering_max"), "{:.3e}"),
+            format_seconds(r.wall_time)])
     return out
 
 
@@ -491,11 +513,14 @@ FIT_TEXT = {"ek_maxima": "least squares of ln E_k at its maxima t ≈ nT/2 (SPEC
             "em_ripple": "ln E_m on t > T with the ripple model (SPEC §9 method 2)"}
 
 LEGEND = ("β/β_L, β/β_exact: fitted decay rate over Lighthill's and over the exact linear one "
-          "(SPEC §3); Re_eff = H sqrt(gH) / (β / 4k²); viscous W_ν and numerical: the energy budget "
-          "E_m(t) - E_m(0) = W_ν + rest at the last output, as fractions of E_m(0); N_ω: rms "
-          "vorticity below the viscous surface layer over k u_rms, and clustering: share of the "
-          "pairs within 2h closer than dx/2, both at the last snapshot (t/T in the notes where it "
-          "is not the end).")
+          "(docs/method.md §3); Re_eff = H sqrt(gH) / (β / 4k²); viscous W_ν, numerical "
+          "(= E_m - E_m(0) - W_ν) and walls W_wall (the part of it the ghost walls did): the "
+          "energy budget at the last output, as fractions of E_m(0) (method.md §9.2); β drift: the "
+          "largest change of the per-period β from the first period's (method.md §9.3); N_ω: rms "
+          "vorticity below the viscous surface layer over k u_rms, clustering: share of the "
+          "pairs within 2h closer than dx/2, and the first rdf peak (lattice: the value at t = 0), "
+          "all at the last snapshot (t/T in the notes where it is not the end); min q_min and max "
+          "clustering: over the whole run's history (method.md §8.2).")
 
 
 @dataclass
