@@ -9,8 +9,10 @@ import pytest
 from typer.testing import CliRunner
 
 from sphcli import report as report_mod
+from sphcli.analysis.energy import analyze_energy
 from sphcli.cli import app
 from sphcli.report import build_report, cached_run_summary, run_summary
+from sphcli.runfile import open_run
 from sphcli.sweep import execute_run, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,8 +78,14 @@ def test_report_builds_from_a_tiny_sweep_and_contains_every_run(tiny_sweep):
     assert len(unstable) == 1 and unstable[0].error
     assert any("density left the band" in n or "unstable" in n for n in rep.notes)
     finished = [r for r in rep.rows if r.status == "finished"]
-    for r in finished:     # 1.25 periods: two E_k maxima, a decay rate near the exact one
-        assert 0.5 < r.metric("beta_over_exact", "ek_maxima") < 2.0
+    run_dirs = {run.name: run.run_dir for run in tiny_sweep.runs}
+    for r in finished:     # 1.25 periods: two E_k maxima
+        beta = r.metric("beta_over_exact", "ek_maxima")
+        own = analyze_energy(open_run(run_dirs[r.name]))["ek_maxima"]["beta_over_exact"]
+        assert beta == pytest.approx(own, rel=1e-12)     # the run's own analysis, unaltered
+        # SPH on these coarse lattices decays a little faster than the exact solution: measured
+        # 1.056 (RGK, H/dx 10) ... 1.170 (WC2, H/dx 14); K = 6 or 12 would be outside
+        assert 0.95 < beta < 1.30
         assert r.metric("Wnu_frac", "ek_maxima") < 0
 
 
