@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Iterable, Literal, Optional
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 KERNEL_NAMES = (
     "wendland_c2",
@@ -73,6 +73,14 @@ class Physics(_Model):
     tait_gamma: float = _finite(7.0, gt=1)
 
 
+class DensityDiffusion(_Model):
+    """delta-SPH density diffusion (docs/method.md §5.2): `antuono`, the consistent form with
+    renormalised density gradients (vanishes on the hydrostatic column), or `molteni`."""
+
+    form: Literal["antuono", "molteni"] = "antuono"
+    delta: float = _finite(0.1, ge=0, le=1)
+
+
 class Discretization(_Model):
     """Kernel, lattice resolution and SPH terms."""
 
@@ -80,8 +88,17 @@ class Discretization(_Model):
     H_dx: int = Field(50, ge=8, le=2000)
     dx_h: float = _finite(0.5, gt=0, le=1)
     viscous_term: Literal["monaghan", "morris"] = "monaghan"
-    density_diffusion: float = _finite(0.0, ge=0, le=1)
+    # delta = 0: off. A plain number is the Molteni-Colagrossi form with that delta (the key's
+    # meaning before it became a section)
+    density_diffusion: DensityDiffusion = DensityDiffusion(delta=0.0)
     ghost_hydrostatic: bool = True
+
+    @field_validator("density_diffusion", mode="before")
+    @classmethod
+    def _number_is_molteni(cls, v):
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return {"form": "molteni", "delta": float(v)}
+        return v
 
 
 class TimeSettings(_Model):
@@ -149,6 +166,14 @@ class Case(_Model):
     def dx(self) -> float:
         """Lattice spacing dx = H / H_dx."""
         return self.physics.H / self.discretization.H_dx
+
+    @property
+    def diffusion_delta(self) -> float:
+        return float(self.discretization.density_diffusion.delta)
+
+    @property
+    def diffusion_form(self) -> str:
+        return self.discretization.density_diffusion.form
 
     @property
     def h(self) -> float:

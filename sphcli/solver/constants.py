@@ -8,6 +8,7 @@ from ..kernels import kernel_info
 
 EOS_LINEAR, EOS_TAIT = 0, 1
 VISC_MONAGHAN, VISC_MORRIS = 0, 1
+DIFF_MOLTENI, DIFF_ANTUONO = 0, 1
 
 
 class SolverConstants(NamedTuple):
@@ -25,6 +26,7 @@ class SolverConstants(NamedTuple):
     gamma: float        # Tait exponent
     viscous_term: int   # VISC_MONAGHAN | VISC_MORRIS
     delta: float        # delta-SPH coefficient (0: none)
+    diffusion: int      # DIFF_MOLTENI | DIFF_ANTUONO (docs/method.md §5.2)
     ghost_hydrostatic: bool
     skin: float         # Verlet skin (absolute length)
 
@@ -39,7 +41,9 @@ def constants_from_case(case) -> SolverConstants:
         rho0=p.rho0, c0=case.c0, nu=case.nu,
         eos=EOS_TAIT if p.eos == "tait" else EOS_LINEAR, gamma=float(p.tait_gamma),
         viscous_term=VISC_MORRIS if d.viscous_term == "morris" else VISC_MONAGHAN,
-        delta=float(d.density_diffusion), ghost_hydrostatic=bool(d.ghost_hydrostatic),
+        delta=case.diffusion_delta,
+        diffusion=DIFF_ANTUONO if case.diffusion_form == "antuono" else DIFF_MOLTENI,
+        ghost_hydrostatic=bool(d.ghost_hydrostatic),
         skin=float(case.solver.neighbour_skin) * h,
     )
 

@@ -24,6 +24,14 @@ def density(p, rho0, c0, eos, gamma):
 
 
 @nb.njit(cache=True, inline="always")
+def sound_speed_squared(rho, rho0, c0, eos, gamma):
+    """dp/drho: linear c0^2; Tait c0^2 (rho/rho0)^(gamma-1)."""
+    if eos == EOS_TAIT:
+        return c0 * c0 * (rho / rho0) ** (gamma - 1.0)
+    return c0 * c0
+
+
+@nb.njit(cache=True, inline="always")
 def enthalpy(rho, rho0, c0, eos, gamma):
     """Barotropic enthalpy w(rho) = int_rho0^rho dp/s (docs/method.md §2.2): hydrostatic
     balance dp/dy = -rho g is w(rho(y)) = -g y. Linear: c0^2 ln(rho/rho0);

@@ -20,7 +20,7 @@ density diffusion P_diff.
 import numba as nb
 
 from ..kernels import grad_factor
-from .constants import VISC_MORRIS
+from .constants import DIFF_ANTUONO, VISC_MORRIS
 from .eos import update_pressure_and_volume
 from .ghosts import update_ghosts
 
@@ -50,7 +50,7 @@ def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hy
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
 def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
-               drho, du, dv, power):
+               diffusion, GR, drho, du, dv, power):
     """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu, P_wall,
     P_diff), the powers of the energy budget (docs/method.md §9.2); power is a (3, n) work array."""
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
@@ -102,7 +102,10 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
                 ax_v += pij * gx
                 ay_v += pij * gy
             if delta > 0.0:
-                diff += 2.0 * (RHOa[j] - rhoi) * f  # Molteni & Colagrossi 2009: psi_ij . grad W V_j
+                d = 2.0 * (RHOa[j] - rhoi)       # Molteni & Colagrossi 2009: psi_ij . grad W V_j
+                if diffusion == DIFF_ANTUONO:    # Antuono et al. 2010: minus (grad rho_i + _j).r_ji
+                    d += (GR[0, i] + GR[0, j]) * rx + (GR[1, i] + GR[1, j]) * ry
+                diff += d * f
             if j >= n:                           # ghost pair: work of the wall, method.md §9.2
                 wall -= Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)
         inv_rho = 1.0 / rhoi
@@ -120,7 +123,7 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
 def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term, delta,
-                           bounds, offsets, buf, power_chunk):
+                           diffusion, GR, bounds, offsets, buf, power_chunk):
     """Each pair of the half list once, applied to both particles (Newton's third law form of
     the sums in `gather_rhs`). Chunk c owns buf[offsets[c]:offsets[c + 1]], which holds the
     particles [bounds[c], bounds[c] + its length) that its pairs touch, one row per particle.
@@ -191,7 +194,10 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
                 s1 += fx * vj
                 s2 += fy * vj
                 if delta > 0.0:
-                    d = 2.0 * (RHOa[j] - rhoi) * f
+                    d = 2.0 * (RHOa[j] - rhoi)
+                    if diffusion == DIFF_ANTUONO:
+                        d += (GR[0, i] + GR[0, j]) * rx + (GR[1, i] + GR[1, j]) * ry
+                    d *= f                        # antisymmetric in (i, j)
                     s3 += d * vj
                 if j < n:
                     npair += 2                    # directed interactions, as in gather_rhs
@@ -247,11 +253,11 @@ def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
 
 @nb.njit(cache=True)
 def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
-                  drho, du, dv, bounds, offsets, buf, power_chunk):
+                  diffusion, GR, drho, du, dv, bounds, offsets, buf, power_chunk):
     """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
     directed interactions, counted as in `gather_rhs`, P_nu, P_wall, P_diff)."""
     kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term,
-                                   delta, bounds, offsets, buf, power_chunk)
+                                   delta, diffusion, GR, bounds, offsets, buf, power_chunk)
     p_diff = _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
     return pairs, power_chunk[:, 0].sum(), power_chunk[:, 1].sum(), p_diff

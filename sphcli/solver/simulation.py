@@ -12,7 +12,9 @@ import numba
 import numpy as np
 
 from . import diagnostics as diag
-from .constants import SolverConstants, constants_from_case, time_step
+from .constants import DIFF_ANTUONO, SolverConstants, constants_from_case, time_step
+from .density_gradient import (gather_density_gradient, ghost_density_gradient,
+                               symmetric_density_gradient)
 from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity
 from .integrator import rk4_final, rk4_stage, save_base
@@ -46,6 +48,9 @@ class Simulation:
         self.band = 2.0 * self.c.h + self.c.skin
         cap = n + ghost_capacity(case.nx, case.ny, self.band / self.c.dx)
         self.F = np.zeros((len(FIELDS), cap))     # particle fields, rows as in rhs.FIELDS
+        # renormalised density gradients, only for the Antuono diffusion (docs/method.md §5.2)
+        self.antuono = self.c.delta > 0.0 and self.c.diffusion == DIFF_ANTUONO
+        self.GR = np.zeros((2, cap if self.antuono else 0))
         self.parent = np.zeros(cap - n, np.int64)
         self.kind = np.zeros(cap - n, np.int64)
         self.n_ghost = 0
@@ -61,7 +66,7 @@ class Simulation:
             self.power_chunk = np.zeros((chunks, 2))
             self.bounds = np.zeros(chunks + 1, np.int64)
             self.offsets = np.zeros(chunks + 1, np.int64)
-            self.buf = np.zeros((0, 4 if self.c.delta > 0.0 else 3))
+            self.buf = np.zeros((0, (5 if self.antuono else 4) if self.c.delta > 0.0 else 3))
         else:
             self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
@@ -143,6 +148,8 @@ class Simulation:
         F = np.zeros((self.F.shape[0], self.F.shape[1] + extra))
         F[:, :n] = self.F[:, :n]
         self.F = F
+        if self.antuono:
+            self.GR = np.zeros((2, F.shape[1]))
         self.parent = np.zeros(2 * extra, np.int64)
         self.kind = np.zeros(2 * extra, np.int64)
 
@@ -160,8 +167,10 @@ class Simulation:
             self._rebuild()
         else:
             self._prepare_stage()
+        if self.antuono:
+            self._density_gradients()
         args = (F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
-                c.viscous_term, c.delta, self.drho, self.du, self.dv)
+                c.viscous_term, c.delta, c.diffusion, self.GR, self.drho, self.du, self.dv)
         if self.symmetric:
             out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk)
         else:
@@ -169,6 +178,18 @@ class Simulation:
         self.pairs = int(out[0])
         self.power, self.power_wall, self.power_diff = (float(p) for p in out[1:])
         self.rhs_evaluations += 1
+
+    def _density_gradients(self):
+        """(grad rho)^L of fluid and ghosts for the consistent diffusion."""
+        c, n, F = self.c, self.n, self.F
+        if self.symmetric:
+            symmetric_density_gradient(F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4,
+                                       self.bounds, self.offsets, self.buf, self.GR)
+        else:
+            gather_density_gradient(F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4,
+                                    self.GR)
+        ghost_density_gradient(F, n, self.n_ghost, self.parent, self.kind, c.rho0, c.c0, c.g,
+                               c.eos, c.gamma, c.ghost_hydrostatic, self.GR)
 
     def ensure_derivatives(self):
         """Evaluate the right-hand side at the current state unless already done."""

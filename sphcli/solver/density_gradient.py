@@ -1,0 +1,126 @@
+"""Renormalised density gradients for the consistent density diffusion of Antuono et al.
+(CPC 181 (2010) 532; docs/method.md §5.2):
+
+    B_i = sum_j r_ji (x) grad_i W_ij V_j,   (grad rho)^L_i = B_i^-1 sum_j (rho_j - rho_i) grad_i W_ij V_j
+
+(B_i is symmetric for radial kernels), exact for a linear density field on any particle set
+with B_i invertible. Ghosts take their parent's gradient mirrored, with the hydrostatic part
+continued across the bottom as the ghost density is (§6.2). GR is a (2, n + n_ghost) array.
+"""
+import numba as nb
+
+from .eos import sound_speed_squared
+from .ghosts import BOTTOM, CORNER_LEFT, CORNER_RIGHT, LEFT, RIGHT
+from .rhs import RHO, SUPPORT_Q2, VOL, X, Y
+from ..kernels import grad_factor
+
+
+@nb.njit(cache=True, inline="always")
+def _solve(bxx, bxy, byy, sx, sy):
+    """B^-1 s for the symmetric 2x2 B; zero where B is singular (an isolated particle)."""
+    det = bxx * byy - bxy * bxy
+    if abs(det) < 1e-12 * (bxx * bxx + byy * byy) or det == 0.0:
+        return 0.0, 0.0
+    return (byy * sx - bxy * sy) / det, (bxx * sy - bxy * sx) / det
+
+
+@nb.njit(cache=True, parallel=True)
+def gather_density_gradient(F, n, nbr_start, nbr, kid, h, sigma_h4, GR):
+    """(grad rho)^L of the n fluid particles from a full neighbour list."""
+    Xa = F[X]
+    Ya = F[Y]
+    RHOa = F[RHO]
+    VOLa = F[VOL]
+    r2_support = SUPPORT_Q2 * h * h
+    inv_h = 1.0 / h
+    for i in nb.prange(n):
+        bxx = bxy = byy = sx = sy = 0.0
+        for kk in range(nbr_start[i], nbr_start[i + 1]):
+            j = nbr[kk]
+            rx = Xa[i] - Xa[j]
+            ry = Ya[i] - Ya[j]
+            r2 = rx * rx + ry * ry
+            if r2 >= r2_support:
+                continue
+            f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h) * VOLa[j]
+            bxx -= f * rx * rx               # r_ji (x) grad_i W_ij V_j = -f V_j r_ij (x) r_ij
+            bxy -= f * rx * ry
+            byy -= f * ry * ry
+            dr = RHOa[j] - RHOa[i]
+            sx += dr * f * rx
+            sy += dr * f * ry
+        GR[0, i], GR[1, i] = _solve(bxx, bxy, byy, sx, sy)
+
+
+@nb.njit(cache=True, parallel=True)
+def symmetric_density_gradient(F, n, nbr_start, nbr, kid, h, sigma_h4, bounds, offsets, buf, GR):
+    """The same from the half list, each pair once (chunk c owns its slice of buf, as in
+    sphcli.solver.rhs._accumulate_pairs_once); buf needs 5 columns."""
+    Xa = F[X]
+    Ya = F[Y]
+    RHOa = F[RHO]
+    VOLa = F[VOL]
+    r2_support = SUPPORT_Q2 * h * h
+    inv_h = 1.0 / h
+    nchunk = bounds.size - 1
+    for c in nb.prange(nchunk):
+        lo, o = bounds[c], offsets[c]
+        buf[o:offsets[c + 1], :5] = 0.0
+        for i in range(lo, bounds[c + 1]):
+            ii = o + i - lo
+            for kk in range(nbr_start[i], nbr_start[i + 1]):
+                j = nbr[kk]
+                rx = Xa[i] - Xa[j]
+                ry = Ya[i] - Ya[j]
+                r2 = rx * rx + ry * ry
+                if r2 >= r2_support:
+                    continue
+                f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h)
+                dr = RHOa[j] - RHOa[i]
+                vj = VOLa[j]
+                buf[ii, 0] -= f * rx * rx * vj
+                buf[ii, 1] -= f * rx * ry * vj
+                buf[ii, 2] -= f * ry * ry * vj
+                buf[ii, 3] += dr * f * rx * vj
+                buf[ii, 4] += dr * f * ry * vj
+                if j < n:                     # the same pair seen from j (symmetric in i, j)
+                    jj = o + j - lo
+                    vi = VOLa[i]
+                    buf[jj, 0] -= f * rx * rx * vi
+                    buf[jj, 1] -= f * rx * ry * vi
+                    buf[jj, 2] -= f * ry * ry * vi
+                    buf[jj, 3] += dr * f * rx * vi
+                    buf[jj, 4] += dr * f * ry * vi
+    for i in nb.prange(n):
+        s0 = s1 = s2 = s3 = s4 = 0.0
+        for c in range(nchunk):
+            k = offsets[c] + i - bounds[c]
+            if i >= bounds[c] and k < offsets[c + 1]:
+                s0 += buf[k, 0]
+                s1 += buf[k, 1]
+                s2 += buf[k, 2]
+                s3 += buf[k, 3]
+                s4 += buf[k, 4]
+        GR[0, i], GR[1, i] = _solve(s0, s1, s2, s3, s4)
+
+
+@nb.njit(cache=True, parallel=True)
+def ghost_density_gradient(F, n, n_ghost, parent, kind, rho0, c0, g, eos, gamma, hydrostatic, GR):
+    """Ghost n+k: its parent's gradient mirrored (x flipped at a side wall, y at the bottom);
+    at the bottom the hydrostatic part d rho_h/dy = -g rho/c^2(rho) is kept, not flipped."""
+    RHOa = F[RHO]
+    for k in nb.prange(n_ghost):
+        i = parent[k]
+        gk = n + k
+        wk = kind[k]
+        gx, gy = GR[0, i], GR[1, i]
+        if wk == LEFT or wk == RIGHT or wk == CORNER_LEFT or wk == CORNER_RIGHT:
+            gx = -gx
+        if wk == BOTTOM or wk == CORNER_LEFT or wk == CORNER_RIGHT:
+            if hydrostatic:
+                hi = -g * RHOa[i] / sound_speed_squared(RHOa[i], rho0, c0, eos, gamma)
+                hg = -g * RHOa[gk] / sound_speed_squared(RHOa[gk], rho0, c0, eos, gamma)
+                gy = -(gy - hi) + hg
+            else:
+                gy = -gy
+        GR[0, gk], GR[1, gk] = gx, gy
