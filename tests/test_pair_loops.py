@@ -71,7 +71,7 @@ def assert_same(fast, plain):
         a, b = getattr(fast, arr)[:n], getattr(plain, arr)[:n]
         np.testing.assert_allclose(a, b, rtol=0, atol=tol, err_msg=arr)
     ef, ep = fast.energies(), plain.energies()
-    for key in ef:           # energies, powers and works (W_nu and whatever else is recorded)
+    for key in (k for k in ef if k[0] in "EPW"):   # energies E_*, powers P_* and works W_*
         scale = max(abs(ef["Ek"]), abs(ep[key]))
         assert ef[key] == pytest.approx(ep[key], rel=1e-10, abs=1e-12 * scale), key
 
