@@ -424,12 +424,35 @@ class DuplicateKeyError(yaml.YAMLError):
         self.key, self.lines = key, (first_line, second_line)
 
 
+MAX_YAML_DEPTH = 100   # nesting levels; a case needs 2, and the limit must not hang on the stack
+
+
+class YAMLTooDeep(yaml.YAMLError):
+    """A document nested deeper than MAX_YAML_DEPTH levels."""
+
+    def __init__(self):
+        super().__init__("nested too deeply")
+
+
 class UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, except that a key repeated in one mapping is an error.
+    """PyYAML's SafeLoader, except that a key repeated in one mapping is an error, and so is a
+    document nested more than MAX_YAML_DEPTH levels deep (a fixed limit: whether a deep
+    document parses no longer depends on how deep the caller's stack already is).
 
     Only the keys written in the mapping itself are compared: keys brought in by a merge
     (`<<: *anchor`) may be overridden, as YAML intends.
     """
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                raise YAMLTooDeep()
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -468,6 +491,8 @@ def _parse_yaml(text: str, where: str, what: Optional[str] = None) -> Any:
         raise
     except DuplicateKeyError as exc:
         raise CaseError(f"{where}: {exc}") from None
+    except YAMLTooDeep:
+        raise CaseError(f"{where}: malformed YAML (nested too deeply)") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""

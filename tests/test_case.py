@@ -250,6 +250,26 @@ def test_yaml_merge_keys_may_be_overridden_without_a_duplicate_error():
         safe_load("b:\n  <<: {H: 2}\n  Re: 3\n  Re: 4\n")
 
 
+@pytest.mark.parametrize("n", [101, 400, 480, 2500])
+def test_deep_nesting_gets_the_same_error_however_deep_the_callers_stack_is(tmp_path, n):
+    """A fixed nesting limit (100 levels), not the interpreter's stack, decides: the library
+    and the CLI (tens of frames deeper) give the same one line."""
+    f = tmp_path / "deep.yaml"
+    f.write_text("- " * n + "x\n")
+
+    def at_depth(k):
+        if k:
+            return at_depth(k - 1)
+        with pytest.raises(CaseError) as e:
+            load_case(f)
+        return str(e.value)
+
+    shallow, deep = at_depth(0), at_depth(300)
+    assert shallow == deep == f"{f}: malformed YAML (nested too deeply)"
+    f.write_text("- " * 99 + "x\n")      # within the limit: parsed, then refused as not a mapping
+    assert_one_line_error(pytest.raises(CaseError, load_case, f).value, "top level must be a mapping")
+
+
 def test_duplicate_key_in_an_override_value_is_an_error():
     with pytest.raises(CaseError) as e:
         case_from_dict({}, ["physics={Re: 1, Re: 2}"])
