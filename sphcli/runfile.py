@@ -151,6 +151,9 @@ class RunWriter:
         write_atomically(self.dir / "snapshots" / f"{snapshot_name(index)}.h5", fill)
         self.snapshots = [s for s in self.snapshots if s[0] != index] + [(index, t, step)]
         self.flush()
+        from .xdmf import write_run_xdmf   # DIR/run.xdmf for ParaView, kept current
+
+        write_run_xdmf(self.dir, self.snapshots, {index: len(fields["x"])})
 
     def write_checkpoint(self, state: dict, attrs: dict):
         """Write checkpoint.h5 (after run.h5, so run.h5 never lags the checkpoint)."""
