@@ -996,10 +996,22 @@ class SweepResult:
         return out
 
 
-def _write_json(path: Path, obj: dict):
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(_clean(obj), indent=1) + "\n")
-    os.replace(tmp, path)
+def write_json_atomically(path: str | Path, obj: dict) -> None:
+    """Write `obj` as JSON to `path` crash-safely: a temporary file beside it, fsynced, renamed
+    over `path`, then the directory fsynced (runfile's writer); a crash or a full disk at any
+    moment leaves the previous complete file."""
+    from .runfile import _replace_through_temporary
+
+    text = json.dumps(_clean(obj), indent=1) + "\n"
+
+    def build(tmp: Path):
+        with open(tmp, "w") as fh:
+            fh.write(text)
+
+    _replace_through_temporary(Path(path), build)
+
+
+_write_json = write_json_atomically
 
 
 def read_manifest(sweep_dir: str | Path) -> dict | None:

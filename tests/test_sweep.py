@@ -381,3 +381,50 @@ def test_a_dask_worker_killed_during_a_tiny_sweep_the_sweep_completes(tmp_path):
     assert res.ok, res.runs
     assert res.runs[victim.name]["attempts"] == 2 and res.runs[victim.name].get("retried")
     assert all(res.runs[s.name]["attempts"] == 1 for s in sw.runs[1:])
+
+
+# ------------------------------------------------------------------ the manifest on disk
+
+
+def test_the_manifest_is_written_crash_safely_fsync_rename_directory_fsync(tmp_path, monkeypatch):
+    import errno
+    import json
+
+    from sphcli.sweep import MANIFEST_FILE, Manifest
+
+    sw = sweep_from_dict({"base": str(CASES / "smoke.yaml"), "axes": {"physics.Re": [500, 1000]}},
+                         "s.yaml", out=tmp_path / "sw")
+    sw.out.mkdir()
+    m = Manifest(sw, "test executor", "tok")
+    events = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(fd):
+        events.append(("fsync", os.readlink(f"/proc/self/fd/{fd}")))
+        return real_fsync(fd)
+
+    def replace(src, dst, *a, **kw):
+        events.append(("replace", str(src), str(dst)))
+        return real_replace(src, dst, *a, **kw)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", replace)
+    m.write()
+    path = sw.out / MANIFEST_FILE
+    tmp = str(sw.out / f".{MANIFEST_FILE}.tmp{os.getpid()}")
+    assert events == [("fsync", tmp), ("replace", tmp, str(path)), ("fsync", str(sw.out))]
+    first = path.read_bytes()
+    assert [r["status"] for r in json.loads(first)["runs"]] == ["pending", "pending"]
+    # a full disk while the next version is written: the previous manifest stays, complete
+    def full(src, dst, *a, **kw):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "replace", full)
+    m.update("Re1000", status="finished")
+    with pytest.raises(OSError, match="No space left"):
+        m.write()
+    monkeypatch.undo()
+    assert path.read_bytes() == first and read_manifest(sw.out)["runs"][1]["status"] == "pending"
+    assert [p.name for p in sw.out.iterdir()] == [MANIFEST_FILE]     # no temporary left
+    m.write()
+    assert read_manifest(sw.out)["runs"][1]["status"] == "finished"
