@@ -54,6 +54,9 @@ def wall_force(case, shifts=(0.1, 0.2, 0.4)) -> dict[float, float]:
     return out
 
 
+MAX_PROBE_H_DX = 75    # probe tank <= 75 x 150 particles, ~1e7 pairs (checked for dx/h >= 0.08)
+
+
 def wall_warning(case, shifts=(0.1, 0.2, 0.4)) -> str | None:
     """One line when the bottom wall does not push a displaced bottom row back for the case's
     kernel, dx/h and EOS (measured on a small still tank, at least three supports deep), or
@@ -62,6 +65,8 @@ def wall_warning(case, shifts=(0.1, 0.2, 0.4)) -> str | None:
 
     d = case.discretization
     H_dx = max(16, int(ceil(3 * 2.0 / d.dx_h)))
+    if H_dx > MAX_PROBE_H_DX:      # supports of hundreds of dx: a probe tank would not fit
+        return None
     small = case.model_copy(update={"discretization": d.model_copy(update={"H_dx": H_dx})})
     f = wall_force(small, shifts)
     s, worst = min(f.items(), key=lambda kv: kv[1])
