@@ -249,19 +249,17 @@ def energy(
                   "with the ripple model ln E_m = c - β(t + sin 2ωt / 2ω); β_ex: exact "
                   "linear (docs/method.md §3.3); Re_eff = H sqrt(gH) / (β / 4k²)", highlight=False,
                   soft_wrap=False)
-    ptab = Table(title="β/β_ex per period (E_k maxima / E_m fit)", title_style="bold",
-                 box=box.SIMPLE_HEAD)
-    n_per = max((len(r["per_period"]) for r in results), default=0)
-    for col in ["run"] + [f"period {p + 1}" for p in range(n_per)] + ["drift"]:
-        ptab.add_column(col, justify="right" if col != "run" else "left")
+    ptab = Table(title="β/β_ex fitted over each period alone (E_k maxima; docs/method.md §9.3)",
+                 title_style="bold", box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
+    ptab.add_column("run", min_width=8, overflow="fold")
+    ptab.add_column("periods 1, 2, …", overflow="fold")
+    ptab.add_column("drift", justify="right", no_wrap=True)
     for r in results:
-        cells = [f"{_f(q['ek_maxima_over_exact'])} / {_f(q['em_ripple_over_exact'])}"
-                 for q in r["per_period"]]
-        cells += [""] * (n_per - len(cells))
-        drift = _pct(r["period_drift"]) if math.isfinite(r["period_drift"]) else "n/a"
-        ptab.add_row(Path(r["run"]).name, *cells,
+        values = " ".join(_f(q["ek_maxima_over_exact"], "{:.3f}") for q in r["per_period"])
+        drift = _pct(r["period_drift"], 1) if math.isfinite(r["period_drift"]) else "n/a"
+        ptab.add_row(Path(r["run"]).name, values or "-",
                      f"[red]{drift}[/]" if r["drifting"] else drift)
-    if n_per:
+    if any(r["per_period"] for r in results):
         console.print(ptab)
     notes = [f"{Path(r['run']).name}: {k}: {r[k]['note']}" for r in results
              for k in ("ek_maxima", "em_ripple") if r[k]["note"]]
