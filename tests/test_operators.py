@@ -58,6 +58,14 @@ def interior(sim, walls=True, surface=True, bottom=True):
     return keep
 
 
+def eigen_ratio(got, exact, sel):
+    """(c, r): the least-squares c in got = c exact over sel, and the largest residual
+    |got - c exact| there relative to max |exact|."""
+    g, e = got[sel], exact[sel]
+    c = float(np.dot(g, e) / np.dot(e, e))
+    return c, float(np.abs(g - c * e).max() / np.abs(e).max())
+
+
 # ------------------------------------------------------------------------ viscous terms
 # u = U cos(k (y + H)), v = 0: du/dt = nu d2u/dy2 = -nu k^2 u. k = pi/H (half a wavelength over
 # the depth; the field is even about the bottom, so the bottom ghosts carry it on): kh = 0.21
@@ -66,7 +74,8 @@ def interior(sim, walls=True, surface=True, bottom=True):
 #   Monaghan (K = 8, eta^2 = 0.01 h^2)  WC2 0.946 (dx/h 0.5), 0.973 (0.222); RGK 0.924, 0.970
 #   Morris                              WC2 0.982,            0.969;         RGK 0.979, 0.967
 # (at dx/h 0.5 mostly the lattice sum with eta^2 at the nearest neighbours, r^2 = 0.25 h^2; at
-# 0.222 the kernel smoothing, which grows as (kh)^2). Tolerances: about twice the worse kernel.
+# 0.222 the kernel smoothing, which grows as (kh)^2). Tolerances on |ratio - 1|: about twice the
+# worse kernel's. K = 6 gives 0.69-0.73, K = 12 1.39-1.46, Morris x 1.2 1.16-1.18.
 SHEAR_TOL = {("monaghan", 0.5): 0.15, ("monaghan", 0.222): 0.06,
              ("morris", 0.5): 0.045, ("morris", 0.222): 0.065}
 
@@ -85,8 +94,9 @@ def test_viscous_term_of_a_shear_wave_is_nu_times_its_laplacian(kernel, dx_h, fo
     inner = interior(sim)
     exact = -c.nu * k * k * amp * shape
     scale = c.nu * k * k * amp
-    err = np.abs(sim.du - exact)[inner].max() / scale
-    assert err < SHEAR_TOL[form, dx_h], f"max |du/dt - exact| = {err:.4f} nu k^2 U"
+    ratio, residual = eigen_ratio(sim.du, exact, inner)
+    assert abs(ratio - 1.0) < SHEAR_TOL[form, dx_h], f"du/dt / (-nu k^2 u) = {ratio:.4f}"
+    assert residual < 1e-6          # the same ratio at every interior particle
     # solenoidal, and the pressure is zero: no density change, no vertical force but gravity
     assert np.abs(sim.drho[inner]).max() < 1e-9 * c.rho0 * k * amp
     assert np.abs(sim.dv[inner] + c.g).max() < 1e-9 * scale
@@ -170,7 +180,7 @@ def test_density_diffusion_is_delta_h_c0_times_the_laplacian_of_rho(kernel, dx_h
     lap(rho) = -delta h c0 k^2 (rho - rho0) (Molteni & Colagrossi 2009), k = pi/H.
 
     Measured ratio to the exact value: WC2 0.9961 (dx/h 0.5), 0.9847 (0.222); RGK 0.9965,
-    0.9877 (the same at every interior particle to 1e-10). Tolerances 1 % and 3.5 %."""
+    0.9877 (the same at every interior particle to 1e-10). Tolerances 0.8 % and 3 %."""
     sim = make_sim(kernel, dx_h, discretization__density_diffusion=0.1)
     c, n = sim.c, sim.n
     y = sim.F[Y, :n]
@@ -179,9 +189,10 @@ def test_density_diffusion_is_delta_h_c0_times_the_laplacian_of_rho(kernel, dx_h
     set_fields(sim, rho=c.rho0 * (1.0 + A * shape))
     sim.evaluate()
     inner = interior(sim)
-    scale = c.delta * c.h * c.c0 * k * k * c.rho0 * A
-    err = np.abs(sim.drho + scale * shape)[inner].max() / scale
-    assert err < {0.5: 0.01, 0.222: 0.035}[dx_h], f"max |drho/dt - exact| = {err:.4f} of its amplitude"
+    exact = -c.delta * c.h * c.c0 * k * k * c.rho0 * A * shape
+    ratio, residual = eigen_ratio(sim.drho, exact, inner)
+    assert abs(ratio - 1.0) < {0.5: 0.008, 0.222: 0.03}[dx_h], f"drho/dt / exact = {ratio:.4f}"
+    assert residual < 1e-6
 
 
 # ------------------------------------------------------------------------ ghost walls
