@@ -1,6 +1,6 @@
 """Case schema (pydantic v2), YAML loading, dotted-key overrides and one-line errors.
 
-Every default of sphwave lives here, once (SPEC part 0). A case file may leave
+Every default of sphwave lives here, once (docs/method.md §1). A case file may leave
 out any section or key; unknown keys, wrong types and out-of-range values end
 in a `CaseError` whose message is one line naming the key path, the offending
 value and what is allowed.
@@ -197,13 +197,13 @@ class Case(_Model):
 
     @property
     def nu(self) -> float:
-        """Kinematic viscosity nu = H sqrt(gH) / Re (SPEC §1); 0 when Re is infinite."""
+        """Kinematic viscosity nu = H sqrt(gH) / Re (docs/method.md §1); 0 when Re is infinite."""
         p = self.physics
         return 0.0 if math.isinf(p.Re) else p.H * math.sqrt(p.g * p.H) / p.Re
 
     @property
     def c0(self) -> float:
-        """Sound speed c0 = c0_factor sqrt(gH) (SPEC part 0)."""
+        """Sound speed c0 = c0_factor sqrt(gH) (docs/method.md §1)."""
         p = self.physics
         return p.c0_factor * math.sqrt(p.g * p.H)
 
@@ -214,7 +214,7 @@ class Case(_Model):
 
     @property
     def omega(self) -> float:
-        """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (SPEC §1)."""
+        """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (docs/method.md §1)."""
         p = self.physics
         return math.sqrt(p.g * self.k * math.tanh(self.k * p.H))
 

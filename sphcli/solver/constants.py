@@ -49,11 +49,10 @@ def constants_from_case(case) -> SolverConstants:
 
 
 def time_step(c: SolverConstants, cfl: float, umax: float) -> float:
-    """SPEC §5.3 time step, with the acoustic length min(h, 2dx) instead of h.
+    """Time step (docs/method.md §5.3), with the acoustic length min(h, 2dx) instead of h.
 
-    Departure from SPEC: the acoustic limit follows dx, not h (SPEC part 0 observation,
-    re-measured in benchmarks/stability.py), so dt_ac = CFL*min(h, 2dx)/(c0 + max|u|);
-    at dx/h = 0.5 this is exactly SPEC's CFL*h/(c0 + max|u|).
+    The acoustic limit follows dx, not h (measured in benchmarks/stability.py; method.md §11),
+    so dt_ac = CFL*min(h, 2dx)/(c0 + max|u|); at dx/h = 0.5 this is the usual CFL*h/(c0 + max|u|).
     """
     dt = cfl * min(c.h, 2.0 * c.dx) / (c.c0 + umax)
     if c.nu > 0.0:

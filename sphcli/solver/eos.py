@@ -1,4 +1,4 @@
-"""Equations of state and the compressible internal energy (SPEC §2.2, §9)."""
+"""Equations of state and the compressible internal energy (docs/method.md §2.2, §9.1)."""
 import math
 
 import numba as nb
@@ -61,7 +61,7 @@ def hydrostatic_density(y, rho0, c0, g, eos, gamma):
 
 @nb.njit(cache=True, inline="always")
 def internal_energy(rho, rho0, c0, eos, gamma):
-    """Specific energy e(rho) = int_rho0^rho p/s^2 ds (SPEC §9); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
+    """Specific energy e(rho) = int_rho0^rho p/s^2 ds (method.md §9.1); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
     if eos == EOS_TAIT:
         b = rho0 * c0 * c0 / gamma
         return b * ((rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0)) / ((gamma - 1.0) * rho0 ** gamma)

@@ -1,4 +1,4 @@
-"""Right-hand side of the weakly-compressible SPH equations (SPEC §5).
+"""Right-hand side of the weakly-compressible SPH equations (docs/method.md §5).
 
     continuity  drho_i/dt = -rho_i sum_j (u_j - u_i) . grad_i W_ij V_j
     momentum    du_i/dt   = -(1/rho_i) sum_j (p_i + p_j) grad_i W_ij V_j + g
@@ -24,7 +24,7 @@ from .constants import DIFF_ANTUONO, VISC_MORRIS
 from .eos import update_pressure_and_volume
 from .ghosts import update_ghosts
 
-K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (SPEC §5.1)
+K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (docs/method.md §5.1)
 FIELDS = ("x", "y", "u", "v", "rho", "p", "vol", "m")
 X, Y, U, V, RHO, P, VOL, M = range(8)
 # Pairs interact for q^2 < SUPPORT_Q2: just inside 2h, so that lattice pairs lying exactly on the
@@ -36,13 +36,13 @@ SUPPORT_Q2 = 4.0 * (1.0 - 1e-9)
 
 @nb.njit(cache=True, inline="always")
 def _viscous_factor(viscous_term, nu, rho0):
-    """K nu rho0: Monaghan K = 8 (SPEC §5.1); Morris et al. 1997 form 2 nu rho0."""
+    """K nu rho0: Monaghan K = 8 (docs/method.md §5.1); Morris et al. 1997 form 2 nu rho0."""
     return (2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN) * nu * rho0
 
 
 @nb.njit(cache=True)
 def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hydrostatic):
-    """p_i and V_i of the fluid from rho_i, then every ghost from its parent (SPEC §6)."""
+    """p_i and V_i of the fluid from rho_i, then every ghost from its parent (docs/method.md §6)."""
     update_pressure_and_volume(n, F[RHO], F[P], F[VOL], F[M], rho0, c0, eos, gamma)
     update_ghosts(F[X], F[Y], F[U], F[V], F[P], F[RHO], F[VOL], n, n_ghost, parent, kind,
                   L, H, rho0, g, c0, eos, gamma, hydrostatic)

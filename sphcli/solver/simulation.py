@@ -3,8 +3,8 @@
 Fluid particles occupy indices [0, n) of the particle arrays, ghosts [n, n + n_ghost).
 The Verlet list (radius 2h + skin) and the ghost parent set (band 2h + skin) are rebuilt
 only when some particle has moved more than skin/2 since the last build; ghost states are
-rewritten from their parents at every stage, which is exactly SPEC §5.3's "ghosts rebuilt
-every stage" because ghosts farther than 2h from the wall contribute nothing.
+rewritten from their parents at every stage (docs/method.md §5.3); a ghost farther than 2h
+from the wall would contribute nothing.
 """
 from __future__ import annotations
 
