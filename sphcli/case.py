@@ -1,6 +1,6 @@
 """Case schema (pydantic v2), YAML loading, dotted-key overrides and one-line errors.
 
-Every default of sphwave lives here, once (SPEC part 0). A case file may leave
+Every default of sphwave lives here, once (docs/method.md §1). A case file may leave
 out any section or key; unknown keys, wrong types and out-of-range values end
 in a `CaseError` whose message is one line naming the key path, the offending
 value and what is allowed.
@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, Iterable, Literal, Optional
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 KERNEL_NAMES = (
     "wendland_c2",
@@ -73,6 +73,14 @@ class Physics(_Model):
     tait_gamma: float = _finite(7.0, gt=1)
 
 
+class DensityDiffusion(_Model):
+    """delta-SPH density diffusion (docs/method.md §5.2): `antuono`, the consistent form with
+    renormalised density gradients (vanishes on the hydrostatic column), or `molteni`."""
+
+    form: Literal["antuono", "molteni"] = "antuono"
+    delta: float = _finite(0.1, ge=0, le=1)
+
+
 class Discretization(_Model):
     """Kernel, lattice resolution and SPH terms."""
 
@@ -80,8 +88,17 @@ class Discretization(_Model):
     H_dx: int = Field(50, ge=8, le=2000)
     dx_h: float = _finite(0.5, gt=0, le=1)
     viscous_term: Literal["monaghan", "morris"] = "monaghan"
-    density_diffusion: float = _finite(0.0, ge=0, le=1)
+    # delta = 0: off. A plain number is the Molteni-Colagrossi form with that delta (the key's
+    # meaning before it became a section)
+    density_diffusion: DensityDiffusion = DensityDiffusion(delta=0.0)
     ghost_hydrostatic: bool = True
+
+    @field_validator("density_diffusion", mode="before")
+    @classmethod
+    def _number_is_molteni(cls, v):
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return {"form": "molteni", "delta": float(v)}
+        return v
 
 
 class TimeSettings(_Model):
@@ -151,6 +168,14 @@ class Case(_Model):
         return self.physics.H / self.discretization.H_dx
 
     @property
+    def diffusion_delta(self) -> float:
+        return float(self.discretization.density_diffusion.delta)
+
+    @property
+    def diffusion_form(self) -> str:
+        return self.discretization.density_diffusion.form
+
+    @property
     def h(self) -> float:
         """Smoothing length h = dx / (dx/h)."""
         return self.dx / self.discretization.dx_h
@@ -172,13 +197,13 @@ class Case(_Model):
 
     @property
     def nu(self) -> float:
-        """Kinematic viscosity nu = H sqrt(gH) / Re (SPEC §1); 0 when Re is infinite."""
+        """Kinematic viscosity nu = H sqrt(gH) / Re (docs/method.md §1); 0 when Re is infinite."""
         p = self.physics
         return 0.0 if math.isinf(p.Re) else p.H * math.sqrt(p.g * p.H) / p.Re
 
     @property
     def c0(self) -> float:
-        """Sound speed c0 = c0_factor sqrt(gH) (SPEC part 0)."""
+        """Sound speed c0 = c0_factor sqrt(gH) (docs/method.md §1)."""
         p = self.physics
         return p.c0_factor * math.sqrt(p.g * p.H)
 
@@ -189,7 +214,7 @@ class Case(_Model):
 
     @property
     def omega(self) -> float:
-        """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (SPEC §1)."""
+        """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (docs/method.md §1)."""
         p = self.physics
         return math.sqrt(p.g * self.k * math.tanh(self.k * p.H))
 

@@ -8,6 +8,7 @@ from ..kernels import kernel_info
 
 EOS_LINEAR, EOS_TAIT = 0, 1
 VISC_MONAGHAN, VISC_MORRIS = 0, 1
+DIFF_MOLTENI, DIFF_ANTUONO = 0, 1
 
 
 class SolverConstants(NamedTuple):
@@ -25,6 +26,7 @@ class SolverConstants(NamedTuple):
     gamma: float        # Tait exponent
     viscous_term: int   # VISC_MONAGHAN | VISC_MORRIS
     delta: float        # delta-SPH coefficient (0: none)
+    diffusion: int      # DIFF_MOLTENI | DIFF_ANTUONO (docs/method.md §5.2)
     ghost_hydrostatic: bool
     skin: float         # Verlet skin (absolute length)
 
@@ -39,17 +41,18 @@ def constants_from_case(case) -> SolverConstants:
         rho0=p.rho0, c0=case.c0, nu=case.nu,
         eos=EOS_TAIT if p.eos == "tait" else EOS_LINEAR, gamma=float(p.tait_gamma),
         viscous_term=VISC_MORRIS if d.viscous_term == "morris" else VISC_MONAGHAN,
-        delta=float(d.density_diffusion), ghost_hydrostatic=bool(d.ghost_hydrostatic),
+        delta=case.diffusion_delta,
+        diffusion=DIFF_ANTUONO if case.diffusion_form == "antuono" else DIFF_MOLTENI,
+        ghost_hydrostatic=bool(d.ghost_hydrostatic),
         skin=float(case.solver.neighbour_skin) * h,
     )
 
 
 def time_step(c: SolverConstants, cfl: float, umax: float) -> float:
-    """SPEC §5.3 time step, with the acoustic length min(h, 2dx) instead of h.
+    """Time step (docs/method.md §5.3), with the acoustic length min(h, 2dx) instead of h.
 
-    Departure from SPEC: the acoustic limit follows dx, not h (SPEC part 0 observation,
-    re-measured in benchmarks/stability.py), so dt_ac = CFL*min(h, 2dx)/(c0 + max|u|);
-    at dx/h = 0.5 this is exactly SPEC's CFL*h/(c0 + max|u|).
+    The acoustic limit follows dx, not h (measured in benchmarks/stability.py; method.md §11),
+    so dt_ac = CFL*min(h, 2dx)/(c0 + max|u|); at dx/h = 0.5 this is the usual CFL*h/(c0 + max|u|).
     """
     dt = cfl * min(c.h, 2.0 * c.dx) / (c.c0 + umax)
     if c.nu > 0.0:

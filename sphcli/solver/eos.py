@@ -1,4 +1,4 @@
-"""Equations of state and the compressible internal energy (SPEC §2.2, §9)."""
+"""Equations of state and the compressible internal energy (docs/method.md §2.2, §9.1)."""
 import math
 
 import numba as nb
@@ -21,6 +21,14 @@ def density(p, rho0, c0, eos, gamma):
     if eos == EOS_TAIT:
         return rho0 * (1.0 + gamma * p / (rho0 * c0 * c0)) ** (1.0 / gamma)
     return rho0 + p / (c0 * c0)
+
+
+@nb.njit(cache=True, inline="always")
+def sound_speed_squared(rho, rho0, c0, eos, gamma):
+    """dp/drho: linear c0^2; Tait c0^2 (rho/rho0)^(gamma-1)."""
+    if eos == EOS_TAIT:
+        return c0 * c0 * (rho / rho0) ** (gamma - 1.0)
+    return c0 * c0
 
 
 @nb.njit(cache=True, inline="always")
@@ -53,7 +61,7 @@ def hydrostatic_density(y, rho0, c0, g, eos, gamma):
 
 @nb.njit(cache=True, inline="always")
 def internal_energy(rho, rho0, c0, eos, gamma):
-    """Specific energy e(rho) = int_rho0^rho p/s^2 ds (SPEC §9); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
+    """Specific energy e(rho) = int_rho0^rho p/s^2 ds (method.md §9.1); linear: c0^2 [ln(rho/rho0) + rho0/rho - 1]."""
     if eos == EOS_TAIT:
         b = rho0 * c0 * c0 / gamma
         return b * ((rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0)) / ((gamma - 1.0) * rho0 ** gamma)
