@@ -330,7 +330,7 @@ def test_cli_energy_json_table_and_figures(tmp_path):
         assert (d / f.split("/")[-1]).exists()
     res = invoke("analyze", "energy", d, d, "--format", "svg", "--out", tmp_path / "figs")
     assert res.exit_code == 0, res.output
-    assert "E_k max" in res.stdout and "non-visc." in res.stdout and "per period" in res.stdout
+    assert "E_k max" in res.stdout and "non-visc." in res.stdout and "periods 1, 2" in res.stdout
     assert (tmp_path / "figs" / "energy_decay.svg").exists()
     assert (tmp_path / "figs" / "energy_budget.svg").exists()
 
