@@ -37,7 +37,8 @@ def test_defaults_match_spec_part0():
     c = Case()
     p, d = c.physics, c.discretization
     assert (p.Re, p.epsilon, p.H, p.L, p.g, p.rho0, p.c0_factor, p.eos) == (500, 0.1, 1, None, 9.81, 1000, 10, "linear")
-    assert (d.kernel, d.H_dx, d.dx_h, d.viscous_term, d.density_diffusion) == ("wendland_c2", 50, 0.5, "monaghan", 0)
+    assert (d.kernel, d.H_dx, d.dx_h, d.viscous_term) == ("wendland_c2", 50, 0.5, "monaghan")
+    assert c.diffusion_delta == 0.0          # density diffusion off
     assert d.ghost_hydrostatic is True and c.time.periods == 3 and c.time.cfl == 1
     assert c.name == "standing_wave"
 
