@@ -1,30 +1,17 @@
 """The `sphwave` command line (typer): thin parsing and printing around the library."""
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from pathlib import Path
 from typing import List, Optional
 
 import typer
-from rich.console import Console
-from rich.markup import escape
+
+from .cli_common import StopRequest, console, err_console, fail, stdout_console, warn
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
-PIPE_WIDTH = 1000   # columns when stdout is a pipe or a file: tables are never cut
-
-
-def stdout_console() -> Console:
-    """A console on stdout: the terminal's width on a terminal; in a pipe or a file (where rich
-    would assume 80 columns and cut table cells) wide enough that nothing is cut or wrapped."""
-    c = Console()
-    return c if c.is_terminal else Console(width=PIPE_WIDTH)
-
-
-console = Console()
-err_console = Console(stderr=True)
 
 
 def _version(value: bool):
@@ -41,39 +28,6 @@ def _root(
                                  help="print sphwave's version and exit"),
 ):
     """sphwave: run cases and sweeps, analyse run files, export for ParaView."""
-
-
-def fail(message: str, code: int = 2):
-    """Print one line `error: ...` to stderr and exit with `code`."""
-    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True,
-                      emoji=False)
-    raise typer.Exit(code)
-
-
-class StopRequest:
-    """SIGINT/SIGTERM set a flag; the run loop checkpoints and stops at the end of the step."""
-
-    def __init__(self):
-        self.signal = None
-        self._old = {}
-
-    def __enter__(self):
-        for s in (signal.SIGINT, signal.SIGTERM):
-            self._old[s] = signal.signal(s, self._handle)
-        return self
-
-    def _handle(self, signum, _frame):
-        if self.signal is not None:  # second Ctrl-C: stop now
-            raise KeyboardInterrupt
-        self.signal = signum
-
-    def __call__(self) -> bool:
-        return self.signal is not None
-
-    def __exit__(self, *exc):
-        for s, h in self._old.items():
-            signal.signal(s, h)
-        return False
 
 
 def _progress_bar(case):
@@ -179,15 +133,12 @@ def _take_run_dir_lock(run_dir: Path, what: str):
 def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quiet):
     """The body of `sphwave run`, with the run directory's lock held."""
     from .case import case_to_yaml
-    from .runfile import RunFileError
-    from .solver.driver import RunDirectoryError, RunInterrupted, run_case
-    from .solver.simulation import UnstableRun
+    from .errors import INTERRUPTED, UNSTABLE, run_failure
+    from .solver.driver import run_case
 
     _set_threads(threads or case.solver.threads)
-    warn = _preflight_warnings(case)
-    for w in warn:
-        err_console.print(f"[yellow]warning:[/] {escape(w)}", highlight=False, emoji=False,
-                          soft_wrap=True)
+    for w in _preflight_warnings(case):
+        warn(w)
 
     vtu = None
     if case.output.vtu:
@@ -219,35 +170,26 @@ def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quie
             if bar is not None:
                 bar.update(task, completed=case.time.periods, step=summary.steps,
                            rate=f"{summary.particle_steps_per_s:.3g} particle-steps/s")
-        except RunInterrupted as exc:
+        except Exception as exc:
+            failure = run_failure(exc, case, run_dir)
+            if failure is None:
+                raise
             if bar is not None:
                 bar.stop()
-            again = " ".join(["sphwave", "run", str(case_file), "--out", str(run_dir)]
-                             + [f"--set {s}" for s in set_] + ["--resume"])
-            fail(f"{exc}; checkpoint written to {run_dir}/checkpoint.h5; resume with: {again}",
-                 code=130)
-        except UnstableRun as exc:
-            if bar is not None:
-                bar.stop()
-            fail(f"{exc}; last good state in {run_dir}/snapshots/999999.h5", code=3)
-        except (RunDirectoryError, RunFileError) as exc:
-            if bar is not None:
-                bar.stop()
-            fail(str(exc))
+            status, message = failure
+            if status == INTERRUPTED:
+                again = " ".join(["sphwave", "run", str(case_file), "--out", str(run_dir)]
+                                 + [f"--set {s}" for s in set_] + ["--resume"])
+                fail(f"{message}; checkpoint written to {run_dir}/checkpoint.h5; resume with: "
+                     f"{again}", code=130)
+            if status == UNSTABLE:
+                fail(f"{message}; last good state in {run_dir}/snapshots/999999.h5", code=3)
+            fail(message)
         except KeyboardInterrupt:
             if bar is not None:
                 bar.stop()
             fail(f"stopped at once (second interrupt); {run_dir}/checkpoint.h5 holds the last "
                  "checkpoint, --resume continues from it", code=130)
-        except MemoryError:
-            if bar is not None:
-                bar.stop()
-            fail(f"{case.name}: not enough memory for {case.n_fluid} particles with h = "
-                 f"{case.h:.3g} ({case.discretization.dx_h=}); use a larger dx_h or a smaller H_dx")
-        except OSError as exc:
-            if bar is not None:
-                bar.stop()
-            fail(f"{run_dir}: cannot write ({exc.strerror or exc}); the previous state is intact")
         finally:
             if bar is not None:
                 bar.stop()

@@ -12,26 +12,10 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
-from rich.console import Console
-from rich.markup import escape
 
-console = Console()
-err_console = Console(stderr=True)
+from .cli_common import console, fail, warn
 
 FIG_FORMATS = ("png", "pdf", "svg")
-
-
-def _fail(message: str, code: int = 2):
-    """One line `error: ...` on stderr, then exit `code`. The message is printed as it is
-    (paths and user values may hold `[...]`, which rich would read as markup)."""
-    err_console.print(f"[bold red]error:[/] {escape(str(message))}", highlight=False,
-                      soft_wrap=True, emoji=False)
-    raise typer.Exit(code)
-
-
-def _warn(message: str):
-    err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False,
-                      soft_wrap=True, emoji=False)
 
 
 def _user_errors():
@@ -60,24 +44,24 @@ def _open(path: Path):
         run.case  # validate the embedded case now
         return run
     except _user_errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
 
 
 def _check_format(fmt: str) -> str:
     fmt = fmt.lower().lstrip(".")
     if fmt not in FIG_FORMATS:
-        _fail(f"--format {fmt}: choose one of {', '.join(FIG_FORMATS)}")
+        fail(f"--format {fmt}: choose one of {', '.join(FIG_FORMATS)}")
     return fmt
 
 
 def _out_dir(out: Optional[Path], default: Path) -> Path:
     d = Path(out) if out is not None else Path(default)
     if d.exists() and not d.is_dir():
-        _fail(f"--out {d}: exists and is not a directory")
+        fail(f"--out {d}: exists and is not a directory")
     try:
         d.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        _fail(f"--out {d}: cannot create ({exc.strerror or exc})")
+        fail(f"--out {d}: cannot create ({exc.strerror or exc})")
     return d
 
 
@@ -85,7 +69,7 @@ def _select_snapshots(run, at: List[str]) -> list[int]:
     """Snapshot indices for --at values: periods (e.g. 1, 2.5), 'last' or 'all'; default last."""
     idx = run.snapshot_index()
     if not idx:
-        _fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
+        fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
     if not at:
         return [idx[-1][0]]
     out: list[int] = []
@@ -99,13 +83,13 @@ def _select_snapshots(run, at: List[str]) -> list[int]:
                 try:
                     periods = float(tok)
                 except ValueError:
-                    _fail(f"--at {tok}: not a number of periods (or 'last', 'all')")
+                    fail(f"--at {tok}: not a number of periods (or 'last', 'all')")
                 if not math.isfinite(periods):
-                    _fail(f"--at {tok}: not a finite number of periods")
+                    fail(f"--at {tok}: not a finite number of periods")
                 try:
                     out.append(run.snapshot_at(periods))
                 except _user_errors() as exc:
-                    _fail(str(exc))
+                    fail(str(exc))
     seen, uniq = set(), []
     for i in out:
         if i not in seen:
@@ -123,28 +107,10 @@ def _unreadable_note(run) -> str:
     return f" ({path} is unreadable: {why}{more})"
 
 
-def _clean(o):
-    """JSON-safe copy: numpy scalars to Python, non-finite floats to null, arrays to lists."""
-    import numpy as np
-
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _clean(o.tolist())
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
 def _print_json(obj):
-    typer.echo(json.dumps(_clean(obj), indent=2))
+    from .jsonsafe import clean
+
+    typer.echo(json.dumps(clean(obj), indent=2))
 
 
 def _f(x, fmt="{:.4f}"):
@@ -192,21 +158,21 @@ def energy(
 
     fmt = _check_format(fmt)
     if not (skip >= 0 and math.isfinite(skip)):
-        _fail(f"--skip {skip}: must be a finite number of periods >= 0")
+        fail(f"--skip {skip}: must be a finite number of periods >= 0")
     opened = [_open(p) for p in runs]
     if arrangement and no_plot:
-        _fail("--arrangement draws a figure; it cannot be used with --no-plot")
+        fail("--arrangement draws a figure; it cannot be used with --no-plot")
     if arrangement:
         lacking = [str(r.dir) for r in opened if "q_min" not in r.energy]
         if lacking:
-            _fail(f"{lacking[0]}: the run file has no arrangement history (/energy/q_min); "
-                  "it was written by an older sphwave")
+            fail(f"{lacking[0]}: the run file has no arrangement history (/energy/q_min); "
+                 "it was written by an older sphwave")
     results = []
     for run in opened:
         try:
             results.append(analyze_energy(run, skip_periods=skip))
         except _user_errors() as exc:
-            _fail(str(exc))
+            fail(str(exc))
     figures = []
     if not no_plot:
         from .analysis.plots import plot_energy_budget, plot_energy_decay
@@ -220,7 +186,7 @@ def energy(
             figures.append(plot_energy_budget(opened, [energy_budget(r.energy) for r in opened],
                                               d / f"energy_budget.{fmt}"))
         except OSError as exc:
-            _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+            fail(f"{d}: cannot write figure ({exc.strerror or exc})")
     if json_out:
         _print_json(dict(runs=results, figures=[str(p) for p in figures]))
         return
@@ -312,7 +278,7 @@ def vorticity(
 
     fmt = _check_format(fmt)
     if vmax is not None and not (vmax > 0 and math.isfinite(vmax)):
-        _fail(f"--vmax {vmax}: must be a positive number")
+        fail(f"--vmax {vmax}: must be a positive number")
     run = _open(run_path)
     indices = _select_snapshots(run, at)
     d = None if no_plot else _out_dir(out, run.dir)
@@ -321,13 +287,13 @@ def vorticity(
         try:
             res = analyze_vorticity(run, i, corrected=not uncorrected)
         except _user_errors() as exc:
-            _fail(str(exc))
+            fail(str(exc))
         stored = None
         if not uncorrected:
             try:
                 stored = store_vorticity(run, res)
             except _STORE_ERRORS as exc:
-                _warn(f"{run.file}: vorticity not stored ({_why(exc)})")
+                warn(f"{run.file}: vorticity not stored ({_why(exc)})")
         if d is not None:
             from .analysis.plots import plot_vorticity
 
@@ -337,7 +303,7 @@ def vorticity(
                                               d / f"vorticity{tag}_{i:06d}.{fmt}", vmax=vmax,
                                               title_extra=" (uncorrected)" if uncorrected else ""))
             except OSError as exc:
-                _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+                fail(f"{d}: cannot write figure ({exc.strerror or exc})")
         row = {k: v for k, v in res.items() if k not in ("omega", "snapshot")}
         row["stored"] = stored
         rows.append(row)
@@ -391,7 +357,7 @@ def rdf(
 
     fmt = _check_format(fmt)
     if not (0.0 < dq <= 0.5):
-        _fail(f"--dq {dq}: must be in (0, 0.5]")
+        fail(f"--dq {dq}: must be in (0, 0.5]")
     run = _open(run_path)
     indices = _select_snapshots(run, at)
     d = None if no_plot else _out_dir(out, run.dir)
@@ -401,12 +367,12 @@ def rdf(
         try:
             res = analyze_rdf(run, i, all_particles=all_particles, dq=dq)
         except _user_errors() as exc:
-            _fail(str(exc))
+            fail(str(exc))
         try:
             res["stored"] = store_rdf(run, res)
         except _STORE_ERRORS as exc:
             res["stored"] = None
-            _warn(f"{run.file}: rdf not stored ({_why(exc)})")
+            warn(f"{run.file}: rdf not stored ({_why(exc)})")
         if d is not None:
             from .analysis.plots import plot_rdf
 
@@ -414,7 +380,7 @@ def rdf(
             try:
                 figures.append(plot_rdf(res, ref, run.case, d / f"rdf{tag}_{i:06d}.{fmt}"))
             except OSError as exc:
-                _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+                fail(f"{d}: cannot write figure ({exc.strerror or exc})")
         rows.append(res)
     if json_out:
         keep = ("index", "t", "periods", "step", "n_samples", "n_pairs", "clustering",
@@ -465,7 +431,7 @@ def kernels(
     names = kernel or ["wendland_c2", "renormalized_gaussian"]
     for n in names:
         if n not in KERNELS:
-            _fail(f"--kernel {n}: unknown kernel; choose one of {', '.join(KERNELS)}")
+            fail(f"--kernel {n}: unknown kernel; choose one of {', '.join(KERNELS)}")
     table = kernel_table()
     figures = []
     if plot:
@@ -478,7 +444,7 @@ def kernels(
                                                                  "renormalized_gaussian"} else None
             figures.append(plot_spectra(names, d / f"kernel_spectra.{fmt}", crossover=cross))
         except OSError as exc:
-            _fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+            fail(f"{d}: cannot write figure ({exc.strerror or exc})")
     if json_out:
         _print_json(dict(table, figures=[str(p) for p in figures]))
         return
@@ -524,21 +490,21 @@ def export(
     from .export import VTU_DIR, export_run
 
     if fmt.lower() != "vtu":
-        _fail(f"--format {fmt}: choose vtu")
+        fail(f"--format {fmt}: choose vtu")
     run = _open(run_path)
     indices = _select_snapshots(run, at) if at else None
     if indices is None and not run.snapshot_index():
-        _fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
+        fail(f"{run.file}: holds no readable snapshots" + _unreadable_note(run))
     if indices is None:
         for path, why in run.unreadable_snapshots().items():
-            _warn(f"{path}: unreadable snapshot skipped ({why})")
+            warn(f"{path}: unreadable snapshot skipped ({why})")
     d = _out_dir(out, run.dir / VTU_DIR)
     try:
         res = export_run(run.dir, d, indices=indices)
     except _user_errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
     except OSError as exc:
-        _fail(f"{d}: cannot write ({exc.strerror or exc})")
+        fail(f"{d}: cannot write ({exc.strerror or exc})")
     console.print(f"wrote {len(res['files'])} VTU files "
                   f"({len(res['with_vorticity'])} with vorticity) to {d}", highlight=False,
                   soft_wrap=True)

@@ -12,30 +12,18 @@ from typing import List, Optional
 
 import typer
 from rich.markup import escape
-from rich.console import Console
 
-console = Console()
-err_console = Console(stderr=True)
+from . import cli_common
+from .cli_common import StopRequest, err_console, fail, stdout_console, warn
+
+console = cli_common.console   # each command makes its own (below)
 
 
 def _init_consoles():
-    """Fresh consoles for this command (they read the terminal width, COLUMNS, when made)."""
-    global console, err_console
-    from .cli import stdout_console
-
+    """A fresh stdout console for this command (it reads the terminal width, COLUMNS, when made;
+    in a pipe it is wide enough that no table is cut)."""
+    global console
     console = stdout_console()
-    err_console = Console(stderr=True)
-
-
-def _fail(message: str, code: int = 2):
-    err_console.print(f"[bold red]error:[/] {escape(message)}", highlight=False, soft_wrap=True,
-                      emoji=False)
-    raise typer.Exit(code)
-
-
-def _warn(message: str):
-    err_console.print(f"[yellow]warning:[/] {escape(message)}", highlight=False, soft_wrap=True,
-                      emoji=False)
 
 
 def _fmt_s(s) -> str:
@@ -138,27 +126,27 @@ def _executor(jobs, threads, scheduler, dask_local):
     from .sweep import DaskExecutor, LocalPool, available_cores
 
     if threads is not None and threads < 0:
-        _fail(f"--threads {threads}: must be >= 0 (0: automatic)")
+        fail(f"--threads {threads}: must be >= 0 (0: automatic)")
     if scheduler is not None and dask_local is not None:
-        _fail("--scheduler and --dask-local exclude each other; give one")
+        fail("--scheduler and --dask-local exclude each other; give one")
     if (scheduler is not None or dask_local is not None) and jobs is not None:
-        _fail("--jobs is for the local pool; with Dask the cluster's workers run the runs")
+        fail("--jobs is for the local pool; with Dask the cluster's workers run the runs")
     if dask_local is not None:
         if dask_local < 1:
-            _fail(f"--dask-local {dask_local}: must be >= 1 worker")
+            fail(f"--dask-local {dask_local}: must be >= 1 worker")
         return DaskExecutor(local_workers=dask_local, threads=threads or 0)
     if scheduler is not None:
         if "://" not in scheduler and ":" not in scheduler:
-            _fail(f"--scheduler {scheduler}: give the scheduler address, e.g. tcp://host:8786")
+            fail(f"--scheduler {scheduler}: give the scheduler address, e.g. tcp://host:8786")
         return DaskExecutor(scheduler=scheduler, threads=threads or 0)
     jobs = 1 if jobs is None else jobs
     if jobs < 1:
-        _fail(f"--jobs {jobs}: must be >= 1")
+        fail(f"--jobs {jobs}: must be >= 1")
     ex = LocalPool(jobs=jobs, threads=threads or 0)
     cores = available_cores()
     if ex.jobs * ex.threads > cores:
-        _warn(f"{ex.jobs} job(s) x {ex.threads} thread(s) exceeds the {cores} core(s) here; "
-              "runs will compete for cores")
+        warn(f"{ex.jobs} job(s) x {ex.threads} thread(s) exceeds the {cores} core(s) here; "
+             "runs will compete for cores")
     return ex
 
 
@@ -201,7 +189,7 @@ def _dry_run(sw, ex):
                       "depends on the cluster's workers", highlight=False)
     for r in rows:
         if r["state"] == "conflict":
-            _warn(f"{r['name']}: {r['note']}")
+            warn(f"{r['name']}: {r['note']}")
     console.print("dry run: nothing was run", highlight=False)
 
 
@@ -219,7 +207,8 @@ def _dry_run_json(sw, ex):
     state and cost estimate, and the totals."""
     import json
 
-    from .sweep import _clean, plan_sweep, schedule_makespan
+    from .jsonsafe import clean
+    from .sweep import plan_sweep, schedule_makespan
 
     threads = ex.threads or 1
     rows = plan_sweep(sw, threads)
@@ -243,7 +232,7 @@ def _dry_run_json(sw, ex):
                           todo_runs=len(todo), todo_seconds=sum(r["seconds"] for r in todo),
                           wall_seconds=(schedule_makespan([r["seconds"] for r in todo], slots)
                                         if slots else None), parallel_runs=slots or None))
-    typer.echo(json.dumps(_clean(doc), indent=1))
+    typer.echo(json.dumps(clean(doc), indent=1))
 
 
 def _final_table(result):
@@ -298,37 +287,35 @@ def sweep(
 
     _init_consoles()
     if json_out and not dry_run:
-        _fail("--json goes with --dry-run (a sweep that runs records its runs in OUT/sweep.json)")
+        fail("--json goes with --dry-run (a sweep that runs records its runs in OUT/sweep.json)")
     try:
         sw = load_sweep(sweep_file, set_, out)
     except CaseError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     ex = _executor(jobs, threads, scheduler, dask_local)
     if dry_run:
         (_dry_run_json if json_out else _dry_run)(sw, ex)
         return
     if sw.out.exists() and not sw.out.is_dir():
-        _fail(f"{sw.out}: exists and is not a directory")
+        fail(f"{sw.out}: exists and is not a directory")
     try:
         sw.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        _fail(f"{sw.out}: cannot create ({exc.strerror or exc})")
-    from .cli import StopRequest
-
+        fail(f"{sw.out}: cannot create ({exc.strerror or exc})")
     reporter = RichReporter(quiet=quiet)
     with StopRequest() as stop:
         try:
             ex.start()
         except ExecutorError as exc:
-            _fail(str(exc))
+            fail(str(exc))
         from .lock import RunDirLocked
 
         try:
             result = run_sweep(sw, ex, reporter=reporter, stop=stop)
         except RunDirLocked as exc:
-            _fail(str(exc))
+            fail(str(exc))
         except OSError as exc:
-            _fail(f"{sw.out}: cannot write ({exc.strerror or exc})")
+            fail(f"{sw.out}: cannot write ({exc.strerror or exc})")
         finally:
             ex.close()
     _final_table(result)
@@ -364,16 +351,16 @@ def report(
 
     _init_consoles()
     if out is not None and out.exists() and not out.is_dir():
-        _fail(f"--out {out}: exists and is not a directory")
+        fail(f"--out {out}: exists and is not a directory")
     try:
         with console.status("analysing runs") as status:
             rep = build_report(sweep_dir, out, fit=fit, figures=not no_figures,
                                progress=lambda what: status.update(f"analysing {what}"),
                                refresh=refresh)
     except ReportError as exc:
-        _fail(str(exc))
+        fail(str(exc))
     except OSError as exc:
-        _fail(f"cannot write the report ({exc.strerror or exc})")
+        fail(f"cannot write the report ({exc.strerror or exc})")
     tab = Table(title=f"sweep report (β from the {fit} fit)", title_style="bold",
                 box=box.SIMPLE_HEAD)
     short = {"viscous W_ν/E_m(0)": "W_ν", "numerical/E_m(0)": "numerical",

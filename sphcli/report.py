@@ -1,11 +1,10 @@
-"""The sweep report: per-run summaries (decay-rate ratios, energy budget, vorticity noise,
-clustering) and a Markdown + self-contained HTML document with the run table, the paper-style
-figures of WC2 and RGK side by side, and the convergence of the decay-rate error with H/dx.
+"""The sweep report: a Markdown + self-contained HTML document with the run table, the
+paper-style figures of WC2 and RGK side by side, and the convergence of the decay-rate error
+with H/dx.
 
-Reads only run directories (run.h5) and the sweep manifest (sweep.json); never the solver.
-`run_summary(run_dir)` is the one place that calls the analysis modules; `cached_run_summary`
-keeps its result in RUN_DIR/summary.json, valid while run.h5 is unchanged (the sweep's workers
-fill it right after a run finishes, so the report need not recompute it).
+Reads only run directories (run.h5) and the sweep's output directory (sphcli.manifest); never
+the solver. Each run's figures come from its summary (sphcli.analysis.summary), cached in
+RUN_DIR/summary.json, which the sweep's workers fill right after a run finishes.
 """
 from __future__ import annotations
 
@@ -19,155 +18,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Optional
 
-SUMMARY_FILE = "summary.json"
-SUMMARY_VERSION = 2   # 2: wall work, time-integration rest, per-period beta, arrangement history
-FITS = ("ek_maxima", "em_ripple")
-LAST_GOOD = 999999       # snapshot index of the last good state of an unstable run
-METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_frac", "Wnu_frac",
-               "numerical_frac", "viscous_share", "noise_index", "clustering", "snapshot_periods",
-               "Wwall_frac", "time_integration_frac", "period_drift", "per_period", "q_min_min",
-               "clustering_max", "rdf_peak", "inner_share")
+from .analysis.summary import FITS, cached_run_summary, regular_snapshots
+
 KERNEL_ORDER = ("wendland_c2", "renormalized_gaussian")
 
 
 class ReportError(Exception):
     """A report that cannot be built as asked (no sweep directory, no runs); one-line message."""
-
-
-# ================================================================= per-run summary
-
-
-def _clean(o):
-    from .sweep import _clean as clean
-
-    return clean(o)
-
-
-def _regular_snapshots(run) -> list[tuple[int, float, int]]:
-    return [s for s in run.snapshot_index() if s[0] != LAST_GOOD]
-
-
-def run_summary(run_dir: str | Path) -> dict:
-    """The report's figures for one run directory, each part computed independently (a part that
-    fails leaves None and a note): decay rates by both SPEC §9 fits (β/β_L, β/β_exact, Re_eff;
-    the flat keys are the E_k-maxima fit), the energy budget split at the last output (fractions
-    of E_m(0)), the vorticity noise index and the clustering index at the last regular snapshot."""
-    from .runfile import open_run
-
-    run = open_run(run_dir)
-    case = run.case
-    p, d = case.physics, case.discretization
-    a = run.attrs
-    t = run.energy.get("t")
-    out: dict[str, Any] = dict(
-        run=str(run.dir), name=run.dir.name, status=str(a.get("status", "")), kernel=d.kernel,
-        Re=p.Re, H_dx=d.H_dx, dx_h=d.dx_h, epsilon=p.epsilon, n_fluid=case.n_fluid,
-        steps=a.get("steps"), wall_time=a.get("wall_time"), periods=case.time.periods,
-        periods_run=float(t[-1] / case.period) if t is not None and len(t) else None,
-        notes=[])
-    for k in METRIC_KEYS:
-        out.setdefault(k, None)
-    try:
-        from .analysis.energy import analyze_energy
-
-        e = analyze_energy(run)
-        out["fits"] = {f: {k: e[f].get(k) for k in ("beta", "beta_over_lighthill", "beta_over_exact",
-                                                    "Re_eff", "n_points", "note")} for f in FITS}
-        for k in ("beta_over_lighthill", "beta_over_exact", "Re_eff"):
-            out[k] = e["ek_maxima"].get(k)
-        out["beta_lighthill"], out["beta_exact"] = e.get("beta_lighthill"), e.get("beta_exact")
-        for k in ("dEm_frac", "Wnu_frac", "numerical_frac", "viscous_share", "Wwall_frac",
-                  "time_integration_frac"):
-            out[k] = e["budget"].get(k)
-        out["period_drift"] = e.get("period_drift")
-        out["per_period"] = [q.get("ek_maxima_over_exact") for q in e.get("per_period", [])]
-        import numpy as np
-
-        qm = np.asarray(run.energy.get("q_min", []), dtype=float)
-        cl = np.asarray(run.energy.get("clustering", []), dtype=float)
-        if qm.size and np.isfinite(qm).any():
-            out["q_min_min"] = float(np.nanmin(qm))
-            out["clustering_max"] = float(np.nanmax(cl))
-        for f in FITS:
-            if e[f].get("note"):
-                out["notes"].append(f"{f}: {e[f]['note']}")
-    except Exception as exc:
-        out["notes"].append(f"energy analysis failed: {type(exc).__name__}: {exc}")
-    snaps = _regular_snapshots(run)
-    if snaps:
-        idx, ts, _ = snaps[-1]
-        out["snapshot_periods"] = ts / case.period
-        try:
-            from .analysis.vorticity import analyze_vorticity
-
-            out["noise_index"] = analyze_vorticity(run, idx)["noise_index"]
-        except Exception as exc:
-            out["notes"].append(f"vorticity analysis failed: {type(exc).__name__}: {exc}")
-        try:
-            from .analysis import AnalysisError
-            from .analysis.rdf import analyze_rdf
-
-            try:
-                rdf = analyze_rdf(run, idx)
-            except AnalysisError:
-                rdf = analyze_rdf(run, idx, all_particles=True)
-                out["notes"].append("clustering over all particles (none lie 2h from walls and surface)")
-            out["clustering"] = rdf["clustering"]
-            out["inner_share"] = rdf["inner_share"]
-            import numpy as np
-
-            ring = (rdf["q"] > 0.75 * d.dx_h) & (rdf["q"] < 1.25 * d.dx_h)   # first lattice ring
-            out["rdf_peak"] = float(np.nanmax(rdf["rho_r"][ring])) if ring.any() else None
-        except Exception as exc:
-            out["notes"].append(f"rdf analysis failed: {type(exc).__name__}: {exc}")
-    else:
-        out["notes"].append("no snapshots")
-    return _clean(out)
-
-
-def _fingerprint(run_dir: Path) -> dict | None:
-    from .runfile import RUN_FILE
-
-    try:
-        st = (Path(run_dir) / RUN_FILE).stat()
-    except OSError:
-        return None
-    return dict(size=st.st_size, mtime_ns=st.st_mtime_ns, version=SUMMARY_VERSION)
-
-
-def read_cached_summary(run_dir: str | Path) -> dict | None:
-    """RUN_DIR/summary.json's summary when run.h5 has not changed since it was written, else None."""
-    run_dir = Path(run_dir)
-    fp = _fingerprint(run_dir)
-    if fp is None:
-        return None
-    try:
-        cached = json.loads((run_dir / SUMMARY_FILE).read_text())
-        if cached.get("fingerprint") == fp:
-            return cached["summary"]
-    except (OSError, ValueError, KeyError, AttributeError):
-        pass
-    return None
-
-
-def cached_run_summary(run_dir: str | Path, refresh: bool = False) -> dict:
-    """run_summary(run_dir), from RUN_DIR/summary.json when run.h5 has not changed since."""
-    run_dir = Path(run_dir)
-    if not refresh:
-        cached = read_cached_summary(run_dir)
-        if cached is not None:
-            return cached
-    fp = _fingerprint(run_dir)
-    path = run_dir / SUMMARY_FILE
-    s = run_summary(run_dir)
-    if fp is not None and fp == _fingerprint(run_dir):
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        try:
-            tmp.write_text(json.dumps(dict(fingerprint=fp, summary=s), indent=1))
-            os.replace(tmp, path)
-        except OSError:
-            tmp.unlink(missing_ok=True)
-    return s
 
 
 # ================================================================= collecting a sweep
@@ -207,7 +64,7 @@ def collect(sweep_dir: str | Path, progress: Callable[[str], None] | None = None
             refresh: bool = False) -> tuple[dict, list[Row]]:
     """The manifest (or a stand-in made from the run directories found) and one Row per run."""
     from .runfile import RUN_FILE, RunFileError
-    from .sweep import read_manifest
+    from .manifest import read_manifest
 
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
@@ -287,7 +144,7 @@ def _safe(text: str) -> str:
 def groups(rows: list[Row], swept: list[str]) -> list[tuple[str, str, list[Row]]]:
     """Runs that differ only in the kernel, for the side-by-side figures: (title, file tag, rows
     in kernel order)."""
-    from .sweep import run_name_part
+    from .manifest import run_name_part
 
     out: dict[tuple, list[Row]] = {}
     for r in rows:
@@ -322,7 +179,7 @@ def _common_snapshot(runs) -> list[Optional[int]]:
     """For runs shown side by side: the snapshot of each at the latest time all of them reached."""
     lasts = []
     for run in runs:
-        s = _regular_snapshots(run)
+        s = regular_snapshots(run)
         lasts.append(s[-1][1] / run.case.period if s else None)
     have = [t for t in lasts if t is not None]
     if not have:
@@ -330,7 +187,7 @@ def _common_snapshot(runs) -> list[Optional[int]]:
     t_common = min(have)
     out = []
     for run in runs:
-        s = _regular_snapshots(run)
+        s = regular_snapshots(run)
         if not s:
             out.append(None)
             continue

@@ -18,13 +18,13 @@ h5py follows the external links transparently: f["snapshots/000003/x"] reads the
 from __future__ import annotations
 
 import datetime as _dt
-import os
 from pathlib import Path
 
 import h5py
 import numpy as np
 
 from . import __version__
+from .atomic import replace_through_temporary
 
 ENERGY_KEYS = ("t", "step", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu", "Pwall", "Wwall", "Pdiff",
                "Wdiff", "q_min", "clustering")
@@ -42,42 +42,13 @@ def snapshot_name(index: int) -> str:
     return f"{index:06d}"
 
 
-def _fsync_dir(path: Path):
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def _replace_through_temporary(path: Path, build) -> None:
-    """`build(tmp)` writes the new content to a temporary file beside `path`; it is fsynced and
-    renamed over `path` (the temporary is removed on any failure, `path` left as it was)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        build(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
 def write_atomically(path: Path, fill) -> None:
     """Create `path` through `fill(h5file)` on a temporary file, fsync, then rename over `path`."""
     def build(tmp):
         with h5py.File(tmp, "w") as f:
             fill(f)
 
-    _replace_through_temporary(path, build)
+    replace_through_temporary(path, build)
 
 
 def update_atomically(path: Path, modify) -> None:
@@ -89,7 +60,7 @@ def update_atomically(path: Path, modify) -> None:
         with h5py.File(tmp, "a") as f:
             modify(f)
 
-    _replace_through_temporary(path, build)
+    replace_through_temporary(path, build)
 
 
 def store_analysis(run_file: Path, name: str, data, attrs: dict) -> str:

@@ -1,5 +1,6 @@
-"""Sweeps: the sweep-file schema and its expansion into runs, run directories and the manifest,
-and the executors that run them (a local process pool, Dask distributed).
+"""Sweeps: the sweep-file schema and its expansion into runs, and the executors that run them (a
+local process pool, Dask distributed). The run names and the manifest OUT/sweep.json are
+sphcli.manifest's; each finished run's summary is sphcli.analysis.summary's.
 
 A sweep file (YAML)::
 
@@ -16,8 +17,7 @@ A sweep file (YAML)::
         discretization.dx_h: [0.5, 0.5, 0.222]
 
 Each run gets the directory OUT/<name>, its name made of the swept keys only, in the order
-above (axes, then zip groups): a string value as itself, anything else as the key's last part
-without underscores followed by the value, e.g. ``Re500_wendland_c2_Hdx50_dxh0.5``.
+above (axes, then zip groups), e.g. ``Re500_wendland_c2_Hdx50_dxh0.5`` (sphcli.manifest).
 
 Running a sweep skips runs whose run.h5 says finished, resumes the others from their checkpoint
 (`run_case(resume=True)`) and starts the rest; every run's outcome, error included, is kept in
@@ -45,9 +45,10 @@ from typing import Any, Callable, Iterable, Optional
 
 from .case import NAME_PATTERN, Case, CaseError, _parse_override, _parse_yaml, _show, case_from_dict, \
     case_to_yaml, load_case, read_text_file, set_key
+from .jsonsafe import clean
+from .manifest import Manifest, run_name
 
 SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out")
-MANIFEST_FILE = "sweep.json"
 ATTEMPTS_FILE = ".sweep_attempts.jsonl"   # one line per attempt at a run: token, host, pid, time
 LOG_FILE = "sweep.log"                    # a local-pool run's stdout/stderr
 ERROR_FILE = "sweep_error.log"            # traceback of an unexpected error in a run
@@ -94,38 +95,6 @@ class Sweep:
     source: Optional[str] = None    # the sweep file, when read from one
     base: Optional[str] = None      # the base case file, when given as a path
     overrides: list[str] = field(default_factory=list)
-
-
-def _value_text(v: Any) -> str:
-    """A swept value as it appears in a run name: 500.0 -> 500, 0.222, inf, on/off."""
-    if isinstance(v, bool):
-        return "on" if v else "off"
-    if v is None:
-        return "null"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        if v.is_integer() and abs(v) < 1e15:
-            return str(int(v))
-        return repr(v).replace("+", "")
-    return str(v)
-
-
-def run_name_part(key: str, value: Any) -> str:
-    """The part of a run name for one swept key: a string value as itself, otherwise the key's
-    last part without underscores followed by the value (Re500, Hdx50, dxh0.5)."""
-    label = "" if isinstance(value, str) else key.split(".")[-1].replace("_", "")
-    return re.sub(r"[^A-Za-z0-9._-]+", "-", label + _value_text(value))
-
-
-def run_name(params: dict) -> str:
-    """The directory name of a run: its swept parameters joined by '_' (filesystem-safe)."""
-    name = "_".join(run_name_part(k, v) for k, v in params.items()) or "base"
-    if not re.match(NAME_PATTERN, name):
-        name = "run_" + name
-    return name
 
 
 def _suggest(key: Any, valid: Iterable[str]) -> str:
@@ -353,7 +322,7 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
             raise SweepError(f"{where}: run {rname}: {exc}") from None
         runs.append(RunSpec(rname, params, case, case_to_yaml(case), out_dir / rname))
     return Sweep(name=name, out=out_dir, runs=runs, keys=keys, source=None, base=base_path,
-                 overrides=[f"{k}={json.dumps(_clean(v))}" for k, v in file_over] + overrides)
+                 overrides=[f"{k}={json.dumps(clean(v))}" for k, v in file_over] + overrides)
 
 
 def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path | None = None) -> Sweep:
@@ -450,37 +419,6 @@ def available_cores() -> int:
 # ================================================================= running one run (in a worker)
 
 
-def _clean(o: Any) -> Any:
-    """JSON-safe copy: numpy scalars to Python, non-finite floats to None, paths to str."""
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, Path):
-        return str(o)
-    if isinstance(o, bool) or o is None or isinstance(o, str):
-        return o
-    if isinstance(o, int):
-        return int(o)
-    if isinstance(o, float):
-        return float(o) if math.isfinite(o) else None
-    try:
-        import numpy as np
-
-        if isinstance(o, np.bool_):
-            return bool(o)
-        if isinstance(o, np.integer):
-            return int(o)
-        if isinstance(o, np.floating):
-            f = float(o)
-            return f if math.isfinite(f) else None
-        if isinstance(o, np.ndarray):
-            return _clean(o.tolist())
-    except ImportError:  # pragma: no cover
-        pass
-    return str(o)
-
-
 def _one_line(text: str, limit: int = 400) -> str:
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -539,12 +477,13 @@ def finished_summary(run_dir: Path) -> dict:
     out = dict(status=str(a.get("status", "")), n_fluid=a.get("n_fluid"), steps=a.get("steps"),
                total_wall_time=a.get("wall_time"),
                ek_ratio=float(ek[-1] / ek[0]) if ek is not None and len(ek) and ek[0] > 0 else None)
-    return _clean(out)
+    return clean(out)
 
 
 def _metrics(run_dir: Path) -> dict:
-    """The report's per-run figures (beta ratios, budget, noise, clustering), via report.run_summary."""
-    from .report import METRIC_KEYS, cached_run_summary
+    """The report's per-run figures (beta ratios, budget, noise, clustering), computed and cached
+    in RUN_DIR/summary.json (sphcli.analysis.summary)."""
+    from .analysis.summary import METRIC_KEYS, cached_run_summary
 
     s = cached_run_summary(run_dir)
     return {k: s.get(k) for k in METRIC_KEYS}
@@ -553,7 +492,7 @@ def _metrics(run_dir: Path) -> dict:
 def _cached_metrics(run_dir: Path) -> dict | None:
     """The report metrics of a run from its fresh summary.json, else None (nothing computed)."""
     try:
-        from .report import METRIC_KEYS, read_cached_summary
+        from .analysis.summary import METRIC_KEYS, read_cached_summary
 
         s = read_cached_summary(run_dir)
     except Exception:
@@ -600,9 +539,8 @@ def execute_run(task: dict, should_stop: Callable[[], bool] | None = None, progr
     try:
         _set_numba_threads(int(task.get("threads") or 0))
         from .case import case_from_yaml_text
-        from .runfile import RunFileError
-        from .solver.driver import RunDirectoryError, RunInterrupted, run_case
-        from .solver.simulation import UnstableRun
+        from .errors import run_failure
+        from .solver.driver import run_case
 
         case = case_from_yaml_text(task["case_yaml"], where=str(run_dir))
         state, note = run_state(run_dir, task["case_yaml"])
@@ -617,16 +555,12 @@ def execute_run(task: dict, should_stop: Callable[[], bool] | None = None, progr
             try:
                 s = run_case(case, run_dir, resume=True, progress=progress, should_stop=stop,
                              case_yaml=task["case_yaml"], vtu_export=vtu)
-            except RunInterrupted as exc:
-                return dict(base, status="interrupted", error=_one_line(exc),
-                            wall_time=time.time() - t0)
-            except UnstableRun as exc:
-                return dict(base, status="unstable", error=_one_line(exc), wall_time=time.time() - t0)
-            except (RunDirectoryError, RunFileError, CaseError) as exc:
-                return dict(base, error=_one_line(exc), wall_time=time.time() - t0)
-            except OSError as exc:
-                return dict(base, error=_one_line(f"{run_dir}: cannot write ({exc.strerror or exc})"),
-                            wall_time=time.time() - t0)
+            except Exception as exc:
+                failure = run_failure(exc, case, run_dir)
+                if failure is None:
+                    raise
+                status, message = failure
+                return dict(base, status=status, error=_one_line(message), wall_time=time.time() - t0)
             out = dict(base, **finished_summary(run_dir), skipped=False,
                        wall_time=s.wall_time, resumed_from_step=s.resumed_from_step,
                        particle_steps_per_s=s.particle_steps_per_s)
@@ -637,7 +571,7 @@ def execute_run(task: dict, should_stop: Callable[[], bool] | None = None, progr
             except Exception as exc:  # the run is fine; only its analysis failed
                 out["metrics"] = {}
                 out["analysis_error"] = _one_line(f"{type(exc).__name__}: {exc}")
-        return _clean(out)
+        return clean(out)
     except Exception as exc:
         try:
             (run_dir / ERROR_FILE).write_text(traceback.format_exc())
@@ -994,66 +928,6 @@ class SweepResult:
         for r in self.runs.values():
             out[r["status"]] = out.get(r["status"], 0) + 1
         return out
-
-
-def write_json_atomically(path: str | Path, obj: dict) -> None:
-    """Write `obj` as JSON to `path` crash-safely: a temporary file beside it, fsynced, renamed
-    over `path`, then the directory fsynced (runfile's writer); a crash or a full disk at any
-    moment leaves the previous complete file."""
-    from .runfile import _replace_through_temporary
-
-    text = json.dumps(_clean(obj), indent=1) + "\n"
-
-    def build(tmp: Path):
-        with open(tmp, "w") as fh:
-            fh.write(text)
-
-    _replace_through_temporary(Path(path), build)
-
-
-_write_json = write_json_atomically
-
-
-def read_manifest(sweep_dir: str | Path) -> dict | None:
-    """OUT/sweep.json as a dict, or None when there is none (or it is unreadable)."""
-    try:
-        return json.loads((Path(sweep_dir) / MANIFEST_FILE).read_text())
-    except (OSError, ValueError):
-        return None
-
-
-class Manifest:
-    """OUT/sweep.json: the sweep and every run's params, status, error, wall time, summary;
-    rewritten atomically whenever a run changes state."""
-
-    def __init__(self, sweep: Sweep, executor_desc: str, token: str):
-        self.path = sweep.out / MANIFEST_FILE
-        self.sweep = sweep
-        old = read_manifest(sweep.out) or {}
-        self.created = old.get("created") or _now()
-        self.head = dict(sweep=sweep.name, source=sweep.source, base=sweep.base,
-                         out=str(sweep.out), swept_keys=sweep.keys, overrides=sweep.overrides,
-                         executor=executor_desc, token=token, created=self.created)
-        self.previous = {e.get("name"): e for e in old.get("runs") or [] if isinstance(e, dict)}
-        self.runs: dict[str, dict] = {
-            r.name: dict(name=r.name, dir=r.name, params=r.params, status="pending", error=None,
-                         attempts=0, wall_time=None)
-            for r in sweep.runs}
-
-    def update(self, name: str, **fields):
-        self.runs[name].update(fields)
-
-    def write(self):
-        counts: dict[str, int] = {}
-        for r in self.runs.values():
-            counts[r["status"]] = counts.get(r["status"], 0) + 1
-        _write_json(self.path, dict(self.head, updated=_now(), counts=counts,
-                                    all_finished=all(r["status"] == "finished" for r in self.runs.values()),
-                                    runs=list(self.runs.values())))
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
 def plan_sweep(sweep: Sweep, threads: int = 2) -> list[dict]:

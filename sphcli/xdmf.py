@@ -77,7 +77,7 @@ def write_run_xdmf(run_dir, snapshots, sizes: dict | None = None) -> Path:
     """Rewrite DIR/run.xdmf (atomically: temporary file, fsync, rename, directory fsync) for
     the snapshots given as (index, t, ...) tuples; `sizes` (index -> particles) spares reading
     those files' sizes."""
-    from .runfile import _replace_through_temporary
+    from .atomic import replace_through_temporary
 
     run_dir = Path(run_dir)
     sizes = sizes or {}
@@ -95,16 +95,8 @@ def write_run_xdmf(run_dir, snapshots, sizes: dict | None = None) -> Path:
         with open(tmp, "wb") as fh:
             fh.write(text)
 
-    _replace_through_temporary(path, build)
+    replace_through_temporary(path, build)
     return path
-
-
-def rebuild_run_xdmf(run_dir) -> Path:
-    """Write DIR/run.xdmf for the readable snapshots that run.h5 lists (`sphwave export`)."""
-    from .runfile import open_run
-
-    run = open_run(run_dir)
-    return write_run_xdmf(run.dir, run.snapshot_index())
 
 
 def read_xdmf_times(path) -> list[tuple[str, float]]:

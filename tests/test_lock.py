@@ -19,7 +19,8 @@ from sphcli.cli import app
 from sphcli.export import export_run
 from sphcli.lock import LOCK_FILE, RunDirLocked, read_holder, run_dir_lock
 from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run, store_analysis
-from sphcli.sweep import execute_run, load_sweep, read_manifest, run_sweep, LocalPool
+from sphcli.manifest import read_manifest
+from sphcli.sweep import execute_run, load_sweep, run_sweep, LocalPool
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases" / "smoke.yaml"

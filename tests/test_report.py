@@ -8,10 +8,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from sphcli import report as report_mod
+from sphcli.analysis import summary as summary_mod
 from sphcli.analysis.energy import analyze_energy
+from sphcli.analysis.summary import cached_run_summary, run_summary
 from sphcli.cli import app
-from sphcli.report import build_report, cached_run_summary, run_summary
+from sphcli.report import build_report
 from sphcli.runfile import open_run
 from sphcli.sweep import execute_run, load_sweep, run_sweep
 
@@ -124,7 +125,7 @@ def test_run_summary_is_cached_until_the_run_file_changes(tiny_sweep, monkeypatc
     def boom(_d):
         raise AssertionError("recomputed")
 
-    monkeypatch.setattr(report_mod, "run_summary", boom)
+    monkeypatch.setattr(summary_mod, "run_summary", boom)
     assert cached_run_summary(d) == first
     st = (d / "run.h5").stat()
     os.utime(d / "run.h5", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))

@@ -6,7 +6,8 @@ import pytest
 
 from sphcli import theory
 from sphcli.case import load_case
-from sphcli.solver.ghosts import BOTTOM, CORNER_LEFT, CORNER_RIGHT, LEFT, RIGHT, with_ghosts
+from sphcli.solver.ghosts import BOTTOM, CORNER_LEFT, CORNER_RIGHT, LEFT, RIGHT
+from sphcli.solver.postghosts import with_ghosts
 from sphcli.solver.simulation import Simulation, UnstableRun
 
 CASE = "cases/standing_wave.yaml"

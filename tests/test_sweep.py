@@ -11,9 +11,9 @@ import pytest
 from typer.testing import CliRunner
 
 from sphcli.cli import app
+from sphcli.manifest import read_manifest, run_name
 from sphcli.sweep import (DaskExecutor, LocalPool, SweepError, estimate_run, lattice_neighbours,
-                          load_sweep, read_attempts, read_manifest, run_name, run_sweep,
-                          sweep_from_dict)
+                          load_sweep, read_attempts, run_sweep, sweep_from_dict)
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -390,7 +390,7 @@ def test_the_manifest_is_written_crash_safely_fsync_rename_directory_fsync(tmp_p
     import errno
     import json
 
-    from sphcli.sweep import MANIFEST_FILE, Manifest
+    from sphcli.manifest import MANIFEST_FILE, Manifest
 
     sw = sweep_from_dict({"base": str(CASES / "smoke.yaml"), "axes": {"physics.Re": [500, 1000]}},
                          "s.yaml", out=tmp_path / "sw")

@@ -83,7 +83,7 @@ def velocity_gradients(x, y, u, v, vol, n_targets: int, h: float, kernel: str,
 def snapshot_gradients(snap: dict, case, corrected: bool = True) -> dict:
     """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (SPEC §6, §7);
     the fluid-plus-ghost arrays are returned under 'arrays' (n_fluid under 'n')."""
-    from ..solver.ghosts import with_ghosts
+    from ..solver.postghosts import with_ghosts
 
     arr, n = with_ghosts(snap, case)
     out = velocity_gradients(arr["x"], arr["y"], arr["u"], arr["v"], arr["vol"], n, case.h,

@@ -71,34 +71,3 @@ def ghost_capacity(nx: int, ny: int, band_cells: float) -> int:
     """Generous upper bound on the number of ghosts for an nx-by-ny lattice."""
     b = int(np.ceil(band_cells)) + 2
     return min(2 * ny * b + nx * b + 2 * b * b, 3 * nx * ny) + 64   # at most 3 ghosts a particle
-
-
-def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, int]:
-    """Fluid fields plus their mirrored ghosts (for post-processing, e.g. vorticity).
-
-    `fields` holds x, y, u, v, rho, m of the fluid particles; returns (arrays of fluid then
-    ghosts with keys x, y, u, v, rho, p, m, vol, parent), n_fluid). Ghosts within `band`
-    (default 2h) of a wall, built exactly as the solver builds them.
-    """
-    from .constants import constants_from_case
-    from .rhs import FIELDS, prepare_stage   # here: rhs imports this module
-
-    c = constants_from_case(case)
-    band = 2.0 * c.h if band is None else band
-    n = fields["x"].size
-    cap_g = ghost_capacity(case.nx, case.ny, band / c.dx) + n
-    parent = np.zeros(cap_g, np.int64)
-    kind = np.zeros(cap_g, np.int64)
-    x = np.ascontiguousarray(fields["x"], dtype=np.float64)
-    y = np.ascontiguousarray(fields["y"], dtype=np.float64)
-    g = find_ghost_parents(x, y, n, c.L, c.H, band, parent, kind)
-    F = np.zeros((len(FIELDS), n + g))
-    arr = dict(zip(FIELDS, F))               # row views, written by the solver's own stage set-up
-    for k in ("x", "y", "u", "v", "rho", "m"):
-        arr[k][:n] = fields[k]
-    prepare_stage(F, n, g, parent[:g], kind[:g], c.L, c.H, c.rho0, c.g, c.c0, c.eos, c.gamma,
-                  c.ghost_hydrostatic)
-    arr["m"][n:] = arr["rho"][n:] * arr["vol"][n:]     # m_G = rho_G V_i
-    arr["parent"] = np.concatenate([np.arange(n), parent[:g]])
-    arr["kind"] = np.concatenate([np.full(n, -1), kind[:g]])
-    return arr, n

@@ -1,0 +1,152 @@
+"""One run's summary for the sweep: decay-rate ratios (both fits), the energy budget, the
+vorticity noise index, the clustering index and the first rdf peak, and the arrangement history
+(`run_summary`), each part computed independently. `cached_run_summary` keeps the result in
+RUN_DIR/summary.json, valid while run.h5 is unchanged: the sweep's workers fill it right after a
+run finishes (sphcli.sweep), and the report reads it (sphcli.report) instead of recomputing.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from ..jsonsafe import clean
+
+SUMMARY_FILE = "summary.json"
+SUMMARY_VERSION = 2   # 2: wall work, time-integration rest, per-period beta, arrangement history
+FITS = ("ek_maxima", "em_ripple")
+METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_frac", "Wnu_frac",
+               "numerical_frac", "viscous_share", "noise_index", "clustering", "snapshot_periods",
+               "Wwall_frac", "time_integration_frac", "period_drift", "per_period", "q_min_min",
+               "clustering_max", "rdf_peak", "inner_share")
+
+
+def regular_snapshots(run) -> list[tuple[int, float, int]]:
+    """The run's snapshots without the last good state of an unstable run."""
+    from ..runfile import LAST_GOOD_INDEX
+
+    return [s for s in run.snapshot_index() if s[0] != LAST_GOOD_INDEX]
+
+
+def run_summary(run_dir: str | Path) -> dict:
+    """The report's figures for one run directory, each part computed independently (a part that
+    fails leaves None and a note): decay rates by both SPEC §9 fits (β/β_L, β/β_exact, Re_eff;
+    the flat keys are the E_k-maxima fit), the energy budget split at the last output (fractions
+    of E_m(0)), the vorticity noise index and the clustering index at the last regular snapshot."""
+    from ..runfile import open_run
+
+    run = open_run(run_dir)
+    case = run.case
+    p, d = case.physics, case.discretization
+    a = run.attrs
+    t = run.energy.get("t")
+    out: dict[str, Any] = dict(
+        run=str(run.dir), name=run.dir.name, status=str(a.get("status", "")), kernel=d.kernel,
+        Re=p.Re, H_dx=d.H_dx, dx_h=d.dx_h, epsilon=p.epsilon, n_fluid=case.n_fluid,
+        steps=a.get("steps"), wall_time=a.get("wall_time"), periods=case.time.periods,
+        periods_run=float(t[-1] / case.period) if t is not None and len(t) else None,
+        notes=[])
+    for k in METRIC_KEYS:
+        out.setdefault(k, None)
+    try:
+        from .energy import analyze_energy
+
+        e = analyze_energy(run)
+        out["fits"] = {f: {k: e[f].get(k) for k in ("beta", "beta_over_lighthill", "beta_over_exact",
+                                                    "Re_eff", "n_points", "note")} for f in FITS}
+        for k in ("beta_over_lighthill", "beta_over_exact", "Re_eff"):
+            out[k] = e["ek_maxima"].get(k)
+        out["beta_lighthill"], out["beta_exact"] = e.get("beta_lighthill"), e.get("beta_exact")
+        for k in ("dEm_frac", "Wnu_frac", "numerical_frac", "viscous_share", "Wwall_frac",
+                  "time_integration_frac"):
+            out[k] = e["budget"].get(k)
+        out["period_drift"] = e.get("period_drift")
+        out["per_period"] = [q.get("ek_maxima_over_exact") for q in e.get("per_period", [])]
+        import numpy as np
+
+        qm = np.asarray(run.energy.get("q_min", []), dtype=float)
+        cl = np.asarray(run.energy.get("clustering", []), dtype=float)
+        if qm.size and np.isfinite(qm).any():
+            out["q_min_min"] = float(np.nanmin(qm))
+            out["clustering_max"] = float(np.nanmax(cl))
+        for f in FITS:
+            if e[f].get("note"):
+                out["notes"].append(f"{f}: {e[f]['note']}")
+    except Exception as exc:
+        out["notes"].append(f"energy analysis failed: {type(exc).__name__}: {exc}")
+    snaps = regular_snapshots(run)
+    if snaps:
+        idx, ts, _ = snaps[-1]
+        out["snapshot_periods"] = ts / case.period
+        try:
+            from .vorticity import analyze_vorticity
+
+            out["noise_index"] = analyze_vorticity(run, idx)["noise_index"]
+        except Exception as exc:
+            out["notes"].append(f"vorticity analysis failed: {type(exc).__name__}: {exc}")
+        try:
+            from . import AnalysisError
+            from .rdf import analyze_rdf
+
+            try:
+                rdf = analyze_rdf(run, idx)
+            except AnalysisError:
+                rdf = analyze_rdf(run, idx, all_particles=True)
+                out["notes"].append("clustering over all particles (none lie 2h from walls and surface)")
+            out["clustering"] = rdf["clustering"]
+            out["inner_share"] = rdf["inner_share"]
+            import numpy as np
+
+            ring = (rdf["q"] > 0.75 * d.dx_h) & (rdf["q"] < 1.25 * d.dx_h)   # first lattice ring
+            out["rdf_peak"] = float(np.nanmax(rdf["rho_r"][ring])) if ring.any() else None
+        except Exception as exc:
+            out["notes"].append(f"rdf analysis failed: {type(exc).__name__}: {exc}")
+    else:
+        out["notes"].append("no snapshots")
+    return clean(out)
+
+
+def _fingerprint(run_dir: Path) -> dict | None:
+    from ..runfile import RUN_FILE
+
+    try:
+        st = (Path(run_dir) / RUN_FILE).stat()
+    except OSError:
+        return None
+    return dict(size=st.st_size, mtime_ns=st.st_mtime_ns, version=SUMMARY_VERSION)
+
+
+def read_cached_summary(run_dir: str | Path) -> dict | None:
+    """RUN_DIR/summary.json's summary when run.h5 has not changed since it was written, else None."""
+    run_dir = Path(run_dir)
+    fp = _fingerprint(run_dir)
+    if fp is None:
+        return None
+    try:
+        cached = json.loads((run_dir / SUMMARY_FILE).read_text())
+        if cached.get("fingerprint") == fp:
+            return cached["summary"]
+    except (OSError, ValueError, KeyError, AttributeError):
+        pass
+    return None
+
+
+def cached_run_summary(run_dir: str | Path, refresh: bool = False) -> dict:
+    """run_summary(run_dir), from RUN_DIR/summary.json when run.h5 has not changed since."""
+    run_dir = Path(run_dir)
+    if not refresh:
+        cached = read_cached_summary(run_dir)
+        if cached is not None:
+            return cached
+    fp = _fingerprint(run_dir)
+    path = run_dir / SUMMARY_FILE
+    s = run_summary(run_dir)
+    if fp is not None and fp == _fingerprint(run_dir):
+        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+        try:
+            tmp.write_text(json.dumps(dict(fingerprint=fp, summary=s), indent=1))
+            os.replace(tmp, path)
+        except OSError:
+            tmp.unlink(missing_ok=True)
+    return s

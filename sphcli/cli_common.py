@@ -1,0 +1,64 @@
+"""What the command-line modules (sphcli.cli, sphcli.cli_analysis, sphcli.cli_sweep) share: the
+consoles, the one-line `error: ...` exit and `warning: ...` line, and the SIGINT/SIGTERM stop
+flag. Only command-line modules import this one; the library never prints.
+"""
+from __future__ import annotations
+
+import signal
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+
+PIPE_WIDTH = 1000   # columns when stdout is a pipe or a file: tables are never cut
+
+
+def stdout_console() -> Console:
+    """A console on stdout: the terminal's width on a terminal; in a pipe or a file (where rich
+    would assume 80 columns and cut table cells) wide enough that nothing is cut or wrapped."""
+    c = Console()
+    return c if c.is_terminal else Console(width=PIPE_WIDTH)
+
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+def fail(message: str, code: int = 2):
+    """One line `error: ...` on stderr, then exit `code`. The message is printed as it is
+    (paths and user values may hold `[...]`, which rich would read as markup)."""
+    err_console.print(f"[bold red]error:[/] {escape(str(message))}", highlight=False,
+                      soft_wrap=True, emoji=False)
+    raise typer.Exit(code)
+
+
+def warn(message: str):
+    """One line `warning: ...` on stderr, printed as it is (no markup)."""
+    err_console.print(f"[yellow]warning:[/] {escape(str(message))}", highlight=False,
+                      soft_wrap=True, emoji=False)
+
+
+class StopRequest:
+    """SIGINT/SIGTERM set a flag; the run loop checkpoints and stops at the end of the step."""
+
+    def __init__(self):
+        self.signal = None
+        self._old = {}
+
+    def __enter__(self):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            self._old[s] = signal.signal(s, self._handle)
+        return self
+
+    def _handle(self, signum, _frame):
+        if self.signal is not None:  # second Ctrl-C: stop now
+            raise KeyboardInterrupt
+        self.signal = signum
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+    def __exit__(self, *exc):
+        for s, h in self._old.items():
+            signal.signal(s, h)
+        return False
