@@ -175,13 +175,13 @@ def test_continuity_of_a_linear_velocity_field_is_minus_rho_times_its_divergence
 # --------------------------------------------------------------------- delta-SPH diffusion
 @pytest.mark.parametrize("dx_h", DX_H)
 @pytest.mark.parametrize("kernel", KERNELS)
-def test_density_diffusion_is_delta_h_c0_times_the_laplacian_of_rho(kernel, dx_h):
+def test_molteni_diffusion_is_delta_h_c0_times_the_laplacian_of_rho(kernel, dx_h):
     """rho = rho0 (1 + A cos(k (y + H))), fluid at rest, delta = 0.1: drho/dt = delta h c0
     lap(rho) = -delta h c0 k^2 (rho - rho0) (Molteni & Colagrossi 2009), k = pi/H.
 
     Measured ratio to the exact value: WC2 0.9961 (dx/h 0.5), 0.9847 (0.222); RGK 0.9965,
     0.9877 (the same at every interior particle to 1e-10). Tolerances 0.8 % and 3 %."""
-    sim = make_sim(kernel, dx_h, discretization__density_diffusion=0.1)
+    sim = make_sim(kernel, dx_h, discretization__density_diffusion="{form: molteni, delta: 0.1}")
     c, n = sim.c, sim.n
     y = sim.F[Y, :n]
     k, A = math.pi / c.H, 1e-3
@@ -193,6 +193,36 @@ def test_density_diffusion_is_delta_h_c0_times_the_laplacian_of_rho(kernel, dx_h
     ratio, residual = eigen_ratio(sim.drho, exact, inner)
     assert abs(ratio - 1.0) < {0.5: 0.008, 0.222: 0.03}[dx_h], f"drho/dt / exact = {ratio:.4f}"
     assert residual < 1e-6
+
+
+@pytest.mark.parametrize("dx_h", DX_H)
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_antuono_diffusion_vanishes_on_a_linear_density_field_even_at_the_free_surface(kernel, dx_h):
+    """Antuono et al. 2010 subtract the renormalised gradients (grad rho_i + grad rho_j).r_ji
+    from Molteni's 2 (rho_j - rho_i): for a linear rho each pair's term is then exactly 0, at the
+    free surface too, where Molteni's is not (the truncated support: the stratification it
+    diffuses). rho = rho0 (1 + a (x - L/2) - 2a (y + H/2)), a = 1e-3/H, fluid at rest; particles
+    4h clear of the walls and the bottom (their neighbours' gradients then see no ghost).
+
+    Measured, in units of delta h c0 |grad rho| / h: Antuono <= 1.3e-11 (round-off) everywhere;
+    Molteni <= 1.5e-11 below the surface layer, 2.7-3.3 at the surface."""
+    measured = {}
+    for form in ("antuono", "molteni"):
+        sim = make_sim(kernel, dx_h, discretization__density_diffusion=f"{{form: {form}, delta: 0.1}}")
+        c, n = sim.c, sim.n
+        x, y = sim.F[X, :n], sim.F[Y, :n]
+        a = 1e-3 / c.H
+        set_fields(sim, rho=c.rho0 * (1.0 + a * (x - 0.5 * c.L) - 2.0 * a * (y + 0.5 * c.H)))
+        sim.evaluate()
+        b = 4.0 * c.h + 0.5 * c.dx
+        clear = (x > b) & (x < c.L - b) & (y > -c.H + b)
+        top = clear & (y > -2.0 * c.h - 0.5 * c.dx)
+        assert top.sum() > 0 and (clear & ~top).sum() > 0
+        scale = c.delta * c.h * c.c0 * c.rho0 * a / c.h
+        measured[form] = (np.abs(sim.drho[clear & ~top]).max() / scale,
+                          np.abs(sim.drho[top]).max() / scale)
+    assert max(measured["antuono"]) < 1e-8
+    assert measured["molteni"][0] < 1e-8 and measured["molteni"][1] > 1.0
 
 
 # ------------------------------------------------------------------------ ghost walls

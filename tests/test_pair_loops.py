@@ -1,7 +1,8 @@
 """Every option through both pair loops (issue 15): the symmetric loop (each pair once, thread
 chunks, Verlet list with skin) and the gather loop (each particle over all its neighbours, list
 rebuilt at every stage) give the same trajectories to round-off, for the Morris viscous term,
-delta-SPH, the Tait EOS and every kernel, with one chunk and with several."""
+both delta-SPH forms (Molteni, Antuono), the Tait EOS and every kernel, with one chunk and with
+several."""
 import numba
 import numpy as np
 import pytest
@@ -14,10 +15,12 @@ BASE = {"discretization.H_dx": 12, "physics.Re": 100}
 OPTIONS = {
     "default": {},
     "morris": {"discretization.viscous_term": "morris"},
-    "delta": {"discretization.density_diffusion": 0.1},
+    "molteni": {"discretization.density_diffusion": "{form: molteni, delta: 0.1}"},
+    "antuono": {"discretization.density_diffusion": "{form: antuono, delta: 0.1}"},
     "tait": {"physics.eos": "tait"},
-    "all": {"discretization.viscous_term": "morris", "discretization.density_diffusion": 0.1,
-            "physics.eos": "tait", "discretization.kernel": "renormalized_gaussian"},
+    "all": {"discretization.viscous_term": "morris", "physics.eos": "tait",
+            "discretization.density_diffusion": "{form: antuono, delta: 0.1}",
+            "discretization.kernel": "renormalized_gaussian"},
 }
 # Measured over 20 steps (every option, kernel and chunk count below): max differences 9e-16 m
 # in position, 9e-15 m/s in velocity, 4.5e-13 kg/m^3 in density, 4e-15 relative in W_nu.
