@@ -1,4 +1,4 @@
-"""Largest stable CFL of RK4 with the part-0 scheme (SPEC part 0, "two things to measure").
+"""Largest stable CFL of RK4 with the scheme of docs/method.md §5 (README, Stability).
 
 For each (kernel, H_dx, dx_h, Re, CFL) a run of `--periods` periods is made; it is "stable"
 when it finishes without the health check firing (NaN, a particle leaving the tank, or

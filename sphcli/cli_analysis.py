@@ -271,7 +271,7 @@ def vorticity(
 ):
     """Vorticity field, noise index and figure at the chosen snapshots.
 
-    First-order corrected SPH gradient with free-slip ghosts (SPEC §7), stored in
+    First-order corrected SPH gradient with free-slip ghosts (docs/method.md §7), stored in
     /analysis/vorticity/NNNNNN of run.h5.
     """
     from .analysis.vorticity import analyze_vorticity, store_vorticity
@@ -350,8 +350,8 @@ def rdf(
 ):
     """Radial particle density function and clustering index at the chosen snapshots.
 
-    SPEC §8, compared with the initial lattice; clustering index = share of pairs closer
-    than dx/2.
+    docs/method.md §8.1, compared with the initial lattice; clustering index = share of pairs
+    closer than dx/2.
     """
     from .analysis.rdf import analyze_rdf, lattice_reference, store_rdf
 
@@ -422,7 +422,8 @@ def kernels(
 ):
     """Table of kernel properties; --plot for W, W'' and the Fourier transforms.
 
-    SPEC §4: normalisation, W(0), zero of W'', second moment, lattice neighbours, spectra.
+    docs/method.md §4: normalisation, W(0), zero of W'', second moment, lattice neighbours,
+    spectra.
     """
     from .analysis.kernelprops import kernel_table
     from .kernels import KERNELS
@@ -452,7 +453,7 @@ def kernels(
 
     from rich import box
 
-    tab = Table(title="Kernels in 2D, support 2h, W = σ/h² w(q) (SPEC §4)", title_style="bold",
+    tab = Table(title="Kernels in 2D, support 2h, W = σ/h² w(q) (docs/method.md §4)", title_style="bold",
                 box=box.SIMPLE_HEAD, padding=(0, 1, 0, 0), pad_edge=False)
     for col in ("kernel", "σ", "∫W dA", "W(0)h²", "W''=0 at", "∫q²W", "Ŵ(k_n=1)", "Ŵ<0 at"):
         tab.add_column(col, justify="left" if col == "kernel" else "right")

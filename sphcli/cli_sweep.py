@@ -337,8 +337,8 @@ def report(
     sweep_dir: Path = typer.Argument(..., metavar="SWEEP_DIR", help="a sweep's output directory"),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="report directory "
                                        "(default: SWEEP_DIR/report)"),
-    fit: str = typer.Option("ek_maxima", "--fit", help="decay fit for β: ek_maxima (SPEC §9 "
-                            "method 1) or em_ripple (method 2)"),
+    fit: str = typer.Option("ek_maxima", "--fit", help="decay fit for β: ek_maxima (docs/method.md "
+                            "§9.3 method 1) or em_ripple (method 2)"),
     no_figures: bool = typer.Option(False, "--no-figures", help="table only"),
     refresh: bool = typer.Option(False, "--refresh", help="recompute every run's summary"),
 ):

@@ -1,4 +1,4 @@
-"""SPH kernels in 2D with support radius 2h (SPEC §4).
+"""SPH kernels in 2D with support radius 2h (docs/method.md §4).
 
 Every kernel is written as W(r, h) = sigma / h**2 * w(q), q = r / h, 0 <= q < 2.
 The solver needs the gradient factor G(q) = (dw/dq) / q, so that
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-# Renormalised Gaussian (Molteni & Colagrossi 2009 reformulated on radius 2h), SPEC §4.2
+# Renormalised Gaussian (Molteni & Colagrossi 2009 reformulated on radius 2h), method.md §4.2
 RGK_ALPHA2 = 2.25  # alpha = 3/2
 RGK_TAIL = math.exp(-4.0 * RGK_ALPHA2)  # exp(-9)
 
@@ -36,10 +36,10 @@ KERNELS: dict[str, KernelInfo] = {
     k.name: k
     for k in (
         KernelInfo("wendland_c2", WENDLAND_C2, 7.0 / (4.0 * math.pi), "WC2",
-                   "Wendland 1995 C2; SPEC §4.1 (PySPH WendlandQuintic)"),
+                   "Wendland 1995 C2; docs/method.md §4.1 (PySPH WendlandQuintic)"),
         KernelInfo("renormalized_gaussian", RENORMALIZED_GAUSSIAN,
                    RGK_ALPHA2 / (math.pi * (1.0 - (1.0 + 4.0 * RGK_ALPHA2) * RGK_TAIL)), "RGK",
-                   "Molteni & Colagrossi 2009; SPEC §4.2"),
+                   "Molteni & Colagrossi 2009; docs/method.md §4.2"),
         KernelInfo("cubic_spline", CUBIC_SPLINE, 10.0 / (7.0 * math.pi), "M4",
                    "Monaghan & Lattanzio 1985 cubic B-spline"),
         # Morris 1996 quintic spline, support 3h', evaluated at h' = 2h/3 so that the support is 2h
@@ -226,14 +226,15 @@ class Kernel:
                                                  limit=200)[0]
 
     def second_moment(self) -> float:
-        """int q^2 W dA in h^2 units (SPEC §4.2: 5/9 for WC2, 0.4422 for RGK)."""
+        """int q^2 W dA in h^2 units (method.md §4: 5/9 for WC2, 0.4422 for RGK)."""
         from scipy.integrate import quad
 
         return 2.0 * math.pi * self.sigma * quad(lambda q: float(self.w(q)) * q ** 3, 0.0, 2.0,
                                                  limit=200)[0]
 
     def second_derivative_zero(self) -> float:
-        """Smallest q > 0 where w''(q) changes sign (tensile-instability boundary, SPEC §4.3)."""
+        """Smallest q > 0 where w''(q) changes sign (tensile-instability boundary, method.md §4.1,
+        §4.2)."""
         from scipy.optimize import brentq
 
         qs = np.linspace(1e-6, 1.999, 4000)
@@ -245,7 +246,8 @@ class Kernel:
         return brentq(lambda q: float(self.d2w(q)), qs[i], qs[i + 1], xtol=1e-13)
 
     def fourier(self, k_n) -> np.ndarray:
-        """Hankel transform W^(kappa) = 2 pi int_0^2 w(q) J0(kappa h q) q dq, k_n = kappa h/(2 pi) (SPEC §4.4)."""
+        """Hankel transform W^(kappa) = 2 pi int_0^2 w(q) J0(kappa h q) q dq, k_n = kappa h/(2 pi)
+        (method.md §4.4)."""
         from scipy.integrate import quad
         from scipy.special import j0
 

@@ -366,8 +366,8 @@ def table_rows(rows: list[Row], fit: str) -> list[list[str]]:
     return out
 
 
-FIT_TEXT = {"ek_maxima": "least squares of ln E_k at its maxima t ≈ nT/2 (SPEC §9 method 1)",
-            "em_ripple": "ln E_m on t > T with the ripple model (SPEC §9 method 2)"}
+FIT_TEXT = {"ek_maxima": "least squares of ln E_k at its maxima t ≈ nT/2 (docs/method.md §9.3 method 1)",
+            "em_ripple": "ln E_m on t > T with the ripple model (docs/method.md §9.3 method 2)"}
 
 LEGEND = ("β/β_L, β/β_exact: fitted decay rate over Lighthill's and over the exact linear one "
           "(docs/method.md §3); Re_eff = H sqrt(gH) / (β / 4k²); viscous W_ν, numerical "

@@ -60,7 +60,7 @@ RETRIES = 1                               # a run whose worker dies is retried t
 # seconds per particle-step per thread = (NB_OFFSET + neighbours) / (NB_OFFSET + 44) / RATE.
 RATE_PER_THREAD = 5.0e5
 NB_OFFSET = 7.0
-UMAX_FACTOR = 0.09   # max |u| ~ 0.09 sqrt(gH) eps / 0.1 (SPEC part 0 observation)
+UMAX_FACTOR = 0.09   # max |u| ~ 0.09 sqrt(gH) eps / 0.1 (0.0888 at eps 0.1: docs/method.md §2.1)
 
 STATUS_DONE = ("finished",)
 STATUS_FAILED = ("failed", "unstable", "lost")

@@ -1,6 +1,6 @@
-"""Standing-wave theory for the 2D viscous standing wave (SPEC sections 1-3, Appendix A).
+"""Standing-wave theory for the 2D viscous standing wave (docs/method.md §1-§3).
 
-Geometry (SPEC §1): tank x in [0, L], still free surface at y = 0, bottom at y = -H,
+Geometry (method.md §1): tank x in [0, L], still free surface at y = 0, bottom at y = -H,
 free-slip walls and bottom; one wavelength fits the tank, lambda = L (default L = 2H,
 so kH = pi).  Every function takes H, g and L explicitly, so it works in SI units or
 in units scaled by H and g alike.  Energies are per unit width and, unless a ``rho0``
@@ -10,12 +10,12 @@ Contents:
 
 * linear potential theory: :func:`wavenumber`, :func:`omega`, :func:`period`,
   :func:`initial_velocity`, :func:`initial_kinetic_energy`;
-* Lighthill's decay (SPEC §3.1-3.2): :func:`lighthill_beta`, :func:`lighthill_ek_ratio`,
+* Lighthill's decay (method.md §3.1-§3.2): :func:`lighthill_beta`, :func:`lighthill_ek_ratio`,
   :func:`lighthill_ep_ratio`;
 * the normal-mode dispersion relation of the linearised Navier-Stokes problem
-  (SPEC §3.3): :func:`dispersion_residual`, :func:`exact_root`, :func:`exact_beta`,
+  (method.md §3.3): :func:`dispersion_residual`, :func:`exact_root`, :func:`exact_beta`,
   :func:`asymptotic_beta`;
-* the exact linear viscous initial-value problem (SPEC §3.3 / Appendix A), solved by
+* the exact linear viscous initial-value problem (method.md §3.3), solved by
   Chebyshev collocation in y and an exact matrix exponential in time:
   :func:`linear_reference`, :func:`exact_ek_ratio`, :func:`exact_ek_maxima`.
 """
@@ -51,33 +51,33 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------------------
-# Linear potential theory (SPEC §1, §2.1)
+# Linear potential theory (method.md §1, §2.1)
 # ---------------------------------------------------------------------------------------
 
 
 def _tank_length(H: float, L: float | None) -> float:
-    """Tank length = wavelength; SPEC §1 default L = 2H."""
+    """Tank length = wavelength; method.md §1 default L = 2H."""
     return 2.0 * float(H) if L is None else float(L)
 
 
 def wavenumber(L: float) -> float:
-    """Wave number k = 2*pi/lambda with lambda = L (SPEC §1)."""
+    """Wave number k = 2*pi/lambda with lambda = L (method.md §1)."""
     return 2.0 * np.pi / float(L)
 
 
 def omega(H: float, g: float, L: float | None = None) -> float:
-    """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (SPEC §1)."""
+    """Angular frequency from the dispersion relation omega^2 = g k tanh(kH) (method.md §1)."""
     k = wavenumber(_tank_length(H, L))
     return float(np.sqrt(g * k * np.tanh(k * H)))
 
 
 def period(H: float, g: float, L: float | None = None) -> float:
-    """Wave period T = 2*pi/omega (SPEC §1)."""
+    """Wave period T = 2*pi/omega (method.md §1)."""
     return 2.0 * np.pi / omega(H, g, L)
 
 
 def viscosity(Re: float, H: float, g: float) -> float:
-    """Kinematic viscosity nu = H sqrt(gH)/Re (SPEC §0, §1); Re = inf gives nu = 0."""
+    """Kinematic viscosity nu = H sqrt(gH)/Re (method.md §1); Re = inf gives nu = 0."""
     if not Re > 0:
         raise ValueError(f"Reynolds number must be positive, got {Re!r}")
     if np.isinf(Re):
@@ -86,13 +86,13 @@ def viscosity(Re: float, H: float, g: float) -> float:
 
 
 def _velocity_scale(epsilon: float, H: float, g: float, L: float | None) -> float:
-    """Potential amplitude factor eps H g k / (2 omega) of u0 = grad(phi0) (SPEC §2.1)."""
+    """Potential amplitude factor eps H g k / (2 omega) of u0 = grad(phi0) (method.md §2.1)."""
     k = wavenumber(_tank_length(H, L))
     return epsilon * H * g * k / (2.0 * omega(H, g, L))
 
 
 def initial_velocity(x, y, epsilon: float, H: float, g: float, L: float | None = None):
-    """Initial velocity u0 = grad(phi0), SPEC §2.1 (signs exactly as written there).
+    """Initial velocity u0 = grad(phi0), method.md §2.1 (signs exactly as written there).
 
     u0 = +(eps H g k/(2 omega)) cosh(k(y+H))/cosh(kH) sin(kx),
     v0 = -(eps H g k/(2 omega)) sinh(k(y+H))/cosh(kH) cos(kx).
@@ -110,35 +110,35 @@ def initial_velocity(x, y, epsilon: float, H: float, g: float, L: float | None =
 def initial_kinetic_energy(
     epsilon: float, H: float, g: float, L: float | None = None, rho0: float = 1.0
 ) -> float:
-    """E_k(0) = rho0 eps^2 g lambda H^2 / 16 per unit width (SPEC §3.1, paper eq. 8)."""
+    """E_k(0) = rho0 eps^2 g lambda H^2 / 16 per unit width (method.md §3.1, paper eq. 8)."""
     return rho0 * epsilon**2 * g * _tank_length(H, L) * H**2 / 16.0
 
 
 # ---------------------------------------------------------------------------------------
-# Lighthill's decay (SPEC §3.1, §3.2)
+# Lighthill's decay (method.md §3.1, §3.2)
 # ---------------------------------------------------------------------------------------
 
 
 def lighthill_beta(Re: float, H: float, g: float, L: float | None = None) -> float:
-    """Lighthill energy decay rate beta_L = 4 nu k^2 (SPEC §3.1, paper eq. 8)."""
+    """Lighthill energy decay rate beta_L = 4 nu k^2 (method.md §3.1, paper eq. 8)."""
     k = wavenumber(_tank_length(H, L))
     return 4.0 * viscosity(Re, H, g) * k * k
 
 
 def lighthill_ek_ratio(t, Re: float, epsilon: float, H: float, g: float, L: float | None = None):
-    """E_k(t)/E_k(0) = exp(-4 nu k^2 t) cos^2(omega t) (SPEC §3.1, paper eq. 8); eps drops out."""
+    """E_k(t)/E_k(0) = exp(-4 nu k^2 t) cos^2(omega t) (method.md §3.1, paper eq. 8); eps drops out."""
     t = np.asarray(t, dtype=float)
     return np.exp(-lighthill_beta(Re, H, g, L) * t) * np.cos(omega(H, g, L) * t) ** 2
 
 
 def lighthill_ep_ratio(t, Re: float, epsilon: float, H: float, g: float, L: float | None = None):
-    """E_p(t)/E_k(0) = exp(-4 nu k^2 t) sin^2(omega t) (SPEC §3.2, paper eq. 12)."""
+    """E_p(t)/E_k(0) = exp(-4 nu k^2 t) sin^2(omega t) (method.md §3.2, paper eq. 12)."""
     t = np.asarray(t, dtype=float)
     return np.exp(-lighthill_beta(Re, H, g, L) * t) * np.sin(omega(H, g, L) * t) ** 2
 
 
 # ---------------------------------------------------------------------------------------
-# Normal modes of the linearised Navier-Stokes problem (SPEC §3.3)
+# Normal modes of the linearised Navier-Stokes problem (method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 
@@ -149,19 +149,19 @@ def _coth(z):
 
 
 def _vortical_wavenumber(s: complex, nu: float, k: float) -> complex:
-    """m = sqrt(k^2 + s/nu) on the branch Re(m) > 0 (SPEC §3.3)."""
+    """m = sqrt(k^2 + s/nu) on the branch Re(m) > 0 (method.md §3.3)."""
     return np.sqrt(complex(k * k + s / nu))  # principal branch: Re >= 0
 
 
 def dispersion_residual(s: complex, nu: float, k: float, H: float, g: float) -> complex:
-    """(s + 2 nu k^2)^2 + g k tanh(kH) - 4 nu^2 k^3 m tanh(kH) coth(mH) (SPEC §3.3)."""
+    """(s + 2 nu k^2)^2 + g k tanh(kH) - 4 nu^2 k^3 m tanh(kH) coth(mH) (method.md §3.3)."""
     m = _vortical_wavenumber(s, nu, k)
     t = np.tanh(k * H)
     return (s + 2 * nu * k * k) ** 2 + g * k * t - 4 * nu * nu * k**3 * m * t * _coth(m * H)
 
 
 def exact_root(Re: float, H: float, g: float, L: float | None = None) -> complex:
-    """Least-damped root s = -gamma + i omega_d of the SPEC §3.3 dispersion relation.
+    """Least-damped root s = -gamma + i omega_d of the method.md §3.3 dispersion relation.
 
     Complex secant iteration started at the small-nu asymptote s0 = -2 nu k^2 + i omega;
     Re = inf returns i omega.
@@ -183,19 +183,19 @@ def exact_root(Re: float, H: float, g: float, L: float | None = None) -> complex
 
 
 def exact_beta(Re: float, H: float, g: float, L: float | None = None) -> float:
-    """Exact linear energy decay rate beta_exact = 2 gamma = -2 Re(s) (SPEC §3.3)."""
+    """Exact linear energy decay rate beta_exact = 2 gamma = -2 Re(s) (method.md §3.3)."""
     return -2.0 * exact_root(Re, H, g, L).real
 
 
 def asymptotic_beta(Re: float, H: float, g: float, L: float | None = None) -> float:
-    """Small-nu asymptote beta ~ 4 nu k^2 [1 - sqrt(nu k^2/(2 omega))] (SPEC §3.3)."""
+    """Small-nu asymptote beta ~ 4 nu k^2 [1 - sqrt(nu k^2/(2 omega))] (method.md §3.3)."""
     k = wavenumber(_tank_length(H, L))
     nu = viscosity(Re, H, g)
     return 4.0 * nu * k * k * (1.0 - np.sqrt(nu * k * k / (2.0 * omega(H, g, L))))
 
 
 # ---------------------------------------------------------------------------------------
-# Spectral tools (Appendix A)
+# Spectral tools (the Chebyshev collocation of method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 
@@ -234,12 +234,12 @@ def clenshaw_curtis_weights(N: int):
 
 
 # ---------------------------------------------------------------------------------------
-# Exact linear viscous initial-value problem (SPEC §3.3, Appendix A)
+# Exact linear viscous initial-value problem (method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 
 class LinearSystem:
-    """Collocated linear viscous standing wave z' = J z (SPEC §3.3, Appendix A).
+    """Collocated linear viscous standing wave z' = J z (method.md §3.3).
 
     Flow: u = grad(phi) + curl(psi e_z), phi = a(t) cosh(k(y+H)) cos(kx),
     psi = Psi(y,t) sin(kx), eta = E(t) cos(kx).  State z = [Psi(y_0..y_{N-1}), a, E] with
@@ -260,7 +260,7 @@ class LinearSystem:
         self._modes = None
 
     def rhs(self, z):
-        """Time derivative of the state (SPEC §3.3 equations for Psi, a, E)."""
+        """Time derivative of the state (the equations for Psi, a, E of the problem of method.md §3.3)."""
         nu, k, g, H, N = self.nu, self.k, self.g, self.H, self.N
         ch, sh = np.cosh(k * H), np.sinh(k * H)
         Psi = np.append(z[:N], 0.0)  # Psi(-H) = 0: free-slip bottom
@@ -278,7 +278,7 @@ class LinearSystem:
         return np.column_stack([self.rhs(e) for e in np.eye(n)])
 
     def initial_state(self, epsilon: float):
-        """z(0): a(0) = -eps H g/(2 omega cosh kH), E(0) = 0, Psi(y, 0) = 0 (SPEC §3.3)."""
+        """z(0): a(0) = -eps H g/(2 omega cosh kH), E(0) = 0, Psi(y, 0) = 0 (method.md §3.3)."""
         z0 = np.zeros(self.N + 2)
         z0[self.N] = -epsilon * self.H * self.g / (
             2.0 * omega(self.H, self.g, self.L) * np.cosh(self.k * self.H)
@@ -327,7 +327,7 @@ class LinearSystem:
         raise ValueError(f"unknown method {method!r}; use 'eig' or 'radau'")
 
     def energies(self, Z):
-        """E_k = (1/2)(L/2) int (U^2+V^2) dy and E_p = (1/2) g (L/2) E^2 for states Z (SPEC §3.3)."""
+        """E_k = (1/2)(L/2) int (U^2+V^2) dy and E_p = (1/2) g (L/2) E^2 for states Z (method.md §3.3)."""
         k, H, N = self.k, self.H, self.N
         Psi = np.hstack([Z[:, :N], np.zeros((Z.shape[0], 1))])
         a, E = Z[:, N : N + 1], Z[:, N + 1]
@@ -345,7 +345,7 @@ def _cached_system(nu: float, H: float, g: float, L: float, N: int) -> LinearSys
 
 
 def linear_system(Re: float, H: float, g: float, L: float | None = None, N: int = 120):
-    """The collocated system z' = J z of SPEC §3.3 / Appendix A for these parameters."""
+    """The collocated system z' = J z of method.md §3.3 for these parameters."""
     return _cached_system(viscosity(Re, H, g), float(H), float(g), _tank_length(H, L), int(N))
 
 
@@ -359,7 +359,7 @@ def linear_reference(
     N: int = 120,
     method: str = "eig",
 ):
-    """Exact linear viscous E_k(t), E_p(t) per unit width and density (SPEC §3.3, Appendix A).
+    """Exact linear viscous E_k(t), E_p(t) per unit width and density (method.md §3.3).
 
     Chebyshev collocation with N+1 points in y; time by the exact exponential of the linear
     system (method='eig') or by Radau (method='radau', for cross-checks).  Re = inf gives
@@ -379,7 +379,7 @@ def linear_reference(
 def exact_ek_ratio(
     t, Re: float, epsilon: float, H: float, g: float, L: float | None = None, N: int = 120
 ):
-    """E_k(t)/E_k(0) of the exact linear viscous solution (SPEC §3.3)."""
+    """E_k(t)/E_k(0) of the exact linear viscous solution (method.md §3.3)."""
     t = np.asarray(t, dtype=float)
     amplitude = epsilon if epsilon > 0 else 1.0   # linear: the ratio does not depend on epsilon
     Ek, _ = linear_reference(np.append(t.ravel(), 0.0), Re, amplitude, H, g, L, N)
@@ -389,7 +389,7 @@ def exact_ek_ratio(
 def exact_ek_maxima(
     n_max: int, Re: float, epsilon: float, H: float, g: float, L: float | None = None, N: int = 120
 ):
-    """Times and values of the E_k/E_k(0) maxima near t = nT/2, n = 1..n_max (SPEC §3.1, §9).
+    """Times and values of the E_k/E_k(0) maxima near t = nT/2, n = 1..n_max (method.md §3.1, §9.3).
 
     Each maximum is located by a bounded scalar search in [nT/2 - T/4, nT/2 + T/4].
     Returns (t_max, ratio_max) as arrays.

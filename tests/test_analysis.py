@@ -1,5 +1,5 @@
-"""Analysis contracts: corrected-gradient vorticity (SPEC §7), rdf (§8), decay fits and energy
-budget (§9, part 0), and the `sphwave analyze` / `sphwave kernels` commands."""
+"""Analysis contracts: corrected-gradient vorticity (docs/method.md §7), rdf (§8.1), decay fits
+(§9.3) and energy budget (§9.2), and the `sphwave analyze` / `sphwave kernels` commands."""
 import json
 import math
 
@@ -102,7 +102,7 @@ def synthetic_run(d, beta=0.08, periods=3.0, n_per_period=90, snapshots=True):
     return d
 
 
-# ------------------------------------------------------------------------ vorticity (SPEC §7)
+# -------------------------------------------------------------------- vorticity (method.md §7)
 def perturbed_block(nx=40, ny=30, dx=0.02, noise=0.2, seed=0):
     rng = np.random.default_rng(seed)
     i, j = np.meshgrid(np.arange(nx), np.arange(ny))
@@ -114,7 +114,8 @@ def perturbed_block(nx=40, ny=30, dx=0.02, noise=0.2, seed=0):
 @pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])
 @pytest.mark.parametrize("dx_h", [0.5, 2 / 9])
 def test_corrected_vorticity_is_exact_for_linear_fields_at_the_free_surface(kernel, dx_h):
-    """SPEC §7: error 7.5e-15 corrected vs 0.99 uncorrected; here every particle of a block with
+    """method.md §7: exact for linear fields (error 7.5e-15 corrected vs 0.99 uncorrected, measured
+    when the method was written down); here every particle of a block with
     0.2dx noise, the free surface and the other truncated edges included."""
     x, y, vol, dx = perturbed_block()
     u = 0.3 * x + 0.9 * y + 0.1
@@ -193,7 +194,7 @@ def test_vorticity_is_stored_in_the_run_file_and_survives_a_run_file_rewrite(tmp
         assert f[name].attrs["t"] == pytest.approx(run.case.period)
 
 
-# ------------------------------------------------------------------------------ rdf (SPEC §8)
+# ------------------------------------------------------------------------ rdf (method.md §8.1)
 def test_rdf_of_a_square_lattice_has_its_rings_at_the_right_q_with_the_right_counts():
     case = make_case("discretization.H_dx=30")
     ref = lattice_reference(case)                      # interior samples, dx/h = 0.5
@@ -241,7 +242,7 @@ def test_clustering_index_counts_pairs_closer_than_half_the_spacing():
     x[::10] += 0.8 * case.dx          # every 10th particle moves to 0.2dx of its right neighbour
     r = radial_density(x, y, case.h, 1 / case.dx ** 2, dx=case.dx)
     assert 0 < r["clustering"] < 0.05
-    assert r["counts"][r["q"] < 0.25].sum() > 0    # weight at q -> 0 (SPEC §8 clustering)
+    assert r["counts"][r["q"] < 0.25].sum() > 0    # weight at q -> 0 (method.md §8.1 clustering)
 
 
 def test_bin_edges_centre_the_bins_on_multiples_of_dq():
@@ -250,7 +251,7 @@ def test_bin_edges_centre_the_bins_on_multiples_of_dq():
     assert np.allclose(np.diff(e[1:-1]), 0.01)
 
 
-# -------------------------------------------------------------------- decay fits (SPEC §9)
+# -------------------------------------------------------------- decay fits (method.md §9.3)
 def test_ek_maxima_fit_recovers_beta_of_a_synthetic_lighthill_series():
     om, beta = theory.omega(1.0, 9.81), 0.0789
     T = 2 * math.pi / om
@@ -299,7 +300,8 @@ def test_energy_budget_of_a_tiny_run_is_mostly_viscous_work(tiny_run):
 @pytest.mark.slow
 def test_energy_budget_is_sharp_at_H_dx_50_and_an_inviscid_run_nearly_conserves(tmp_path):
     """Re 500, WC2, H/dx 50, dx/h 0.5, 3 T. Measured: E_m - E_m(0) = -56.46 %, W_nu = -56.44 %,
-    rest -0.024 % at the end (largest -0.028 %); beta/beta_exact 1.068 (SPEC: 1.068).
+    rest -0.024 % at the end (largest -0.028 %); beta/beta_exact 1.068 (the independent implementation
+    of README, Validation: 1.068).
     Inviscid (Re = inf), same resolution: E_m changes by -0.031 % (largest -0.064 %).
     Vorticity noise index at 3T: 5.5e-4 (Re 500) and 0.24 (inviscid: unfiltered particle noise)."""
     from sphcli.solver.driver import run_case
@@ -351,7 +353,7 @@ def test_cli_vorticity_and_rdf_on_a_real_run(tiny_run):
     assert out["figures"] == []
 
 
-def test_cli_kernels_values_equal_the_spec(tmp_path):
+def test_cli_kernels_values_equal_the_reference_values(tmp_path):
     res = invoke("kernels", "--json", "--plot", "--out", tmp_path)
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout)

@@ -1,4 +1,4 @@
-"""Kernel unit tests against SPEC §4 (normalisation, derivatives, W'' zeros, moments, spectra)."""
+"""Kernel unit tests against docs/method.md §4 (normalisation, derivatives, W'' zeros, moments, spectra)."""
 import math
 
 import numpy as np
@@ -11,10 +11,10 @@ from sphcli.kernels import KERNELS, Kernel
 
 ALL = list(KERNELS)
 
-# SPEC §4.4 table: k_n -> W^ for WC2 and RGK, as printed (3-4 significant digits)
+# Reference table of the spectra (method.md §4.4): k_n -> W^ for WC2 and RGK, 3-4 significant digits
 KN = [0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 3.0]
-SPEC_WC2 = ["1", "0.7063", "0.2339", "3.29e-2", "7.41e-3", "2.72e-3", "9.86e-4", "2.35e-4", "3.13e-5"]
-SPEC_RGK = ["1", "0.7610", "0.3345", "8.49e-2", "1.25e-2", "1.06e-3", "5.09e-5", "-1.65e-6", "-1.23e-6"]
+TABLE_WC2 = ["1", "0.7063", "0.2339", "3.29e-2", "7.41e-3", "2.72e-3", "9.86e-4", "2.35e-4", "3.13e-5"]
+TABLE_RGK = ["1", "0.7610", "0.3345", "8.49e-2", "1.25e-2", "1.06e-3", "5.09e-5", "-1.65e-6", "-1.23e-6"]
 
 
 def rounds_to(value: float, printed: str) -> bool:
@@ -54,7 +54,7 @@ def test_second_derivative_zeros_are_one_half_for_wc2_and_sqrt2_over_3_for_rgk()
     assert Kernel("wendland_c2").second_derivative_zero() == pytest.approx(0.5, abs=1e-12)
     rgk_zero = Kernel("renormalized_gaussian").second_derivative_zero()
     assert rgk_zero == pytest.approx(math.sqrt(2) / 3, abs=1e-12)
-    assert rgk_zero == pytest.approx(0.4714045, abs=1e-7)       # the value SPEC prints
+    assert rgk_zero == pytest.approx(0.4714045, abs=1e-7)       # sqrt(2)/3 to 7 digits (method.md §4.2)
 
 
 def test_normalisation_constants_A_and_alpha_d():
@@ -62,7 +62,8 @@ def test_normalisation_constants_A_and_alpha_d():
     assert A == pytest.approx(0.7170822, abs=5e-8)
     assert A == pytest.approx(9 / (4 * math.pi * (1 - 10 * math.exp(-9))), rel=1e-14)
     assert KERNELS["wendland_c2"].sigma == pytest.approx(7 / (4 * math.pi), rel=1e-14)
-    assert KERNELS["wendland_c2"].sigma == pytest.approx(0.557042, abs=5e-7)   # the value SPEC prints
+    # 7/(4 pi) to 6 digits (method.md §4.1)
+    assert KERNELS["wendland_c2"].sigma == pytest.approx(0.557042, abs=5e-7)
 
 
 def test_kernel_values_at_zero():
@@ -76,11 +77,11 @@ def test_second_moments_are_5_9_for_wc2_and_0_4422_for_rgk():
     assert Kernel("renormalized_gaussian").second_moment() == pytest.approx(0.4422, abs=5e-5)
 
 
-@pytest.mark.parametrize("name, table", [("wendland_c2", SPEC_WC2), ("renormalized_gaussian", SPEC_RGK)])
-def test_fourier_transforms_reproduce_the_spec_table(name, table):
+@pytest.mark.parametrize("name, table", [("wendland_c2", TABLE_WC2), ("renormalized_gaussian", TABLE_RGK)])
+def test_fourier_transforms_reproduce_the_reference_table(name, table):
     values = spectrum(name, KN)
     for kn, v, printed in zip(KN, values, table):
-        assert rounds_to(v, printed), f"{name} k_n={kn}: {v:.6e} vs SPEC {printed}"
+        assert rounds_to(v, printed), f"{name} k_n={kn}: {v:.6e} vs the table's {printed}"
 
 
 def test_spectra_cross_near_kn_1_083_and_only_rgk_changes_sign():
@@ -95,7 +96,7 @@ def test_lattice_neighbour_counts_44_and_248():
     assert lattice_neighbours(2 / 9) == 248
 
 
-def test_kernel_table_rows_carry_the_spec_values():
+def test_kernel_table_rows_carry_the_reference_values():
     t = kernel_table(["wendland_c2", "renormalized_gaussian"])
     wc2, rgk = t["kernels"]
     assert wc2["W0"] == pytest.approx(0.557042, abs=5e-7) and rgk["W0"] == pytest.approx(0.716994, abs=5e-7)

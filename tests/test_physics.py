@@ -1,4 +1,4 @@
-"""Physics validation: short viscous runs against the exact linear solution (SPEC §3.3, §9)."""
+"""Physics validation: short viscous runs against the exact linear solution (docs/method.md §3.3, §9.3)."""
 import numpy as np
 import pytest
 
@@ -38,7 +38,7 @@ def test_short_viscous_run_has_the_linear_period_and_decay_rate(tmp_path_factory
 
 
 # Fast decay guard (issue 15), in `make test-fast`: Re = 100, H/dx = 20, dx/h = 0.5, 2.25 periods
-# (four E_k maxima, at T/2 ... 2T), E_k sampled at every step, beta from the E_k maxima (SPEC §9
+# (four E_k maxima, at T/2 ... 2T), E_k sampled at every step, beta from the E_k maxima (method.md §9.3
 # method 1, sphcli.analysis.energy) over beta_exact (sphcli.theory). Measured beta/beta_exact:
 # WC2 1.114, RGK 1.002 (H/dx 20 is coarse: WC2 decays 11 % too fast here, 5 % at H/dx 40). The
 # viscosity scaled by 1.1 (Re = 100/1.1) gives 1.207 and 1.088, by 0.9 gives 1.019 and 0.914:

@@ -1,4 +1,5 @@
-"""Tests of sphcli.theory against the numbers of SPEC §1-3 and Appendix A."""
+"""Tests of sphcli.theory (docs/method.md §1-§3) against reference tables of the linear and the
+viscous theory (rounded) and against independent re-derivations."""
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ def trapezoid_2d(f, x, y):
 
 
 # ---------------------------------------------------------------------------------------
-# Linear potential theory (SPEC §1, §2.1)
+# Linear potential theory (method.md §1, §2.1)
 # ---------------------------------------------------------------------------------------
 
 
@@ -27,7 +28,8 @@ def test_wavenumber_and_default_length():
 
 @pytest.mark.parametrize("H_, g_", [(1.0, 1.0), (1.0, 9.81), (0.3, 9.81)])
 def test_omega_and_period_for_kH_pi(H_, g_):
-    # SPEC §1 rounds these to 1.769149 and 3.551532; the exact values are
+    # The reference values are rounded to 1.769149 and 3.551532 (method.md §1: T = 3.5515
+    # sqrt(H/g)); the exact values are
     # sqrt(pi tanh pi) = 1.7691470 and 3.5515338, hence the 2e-6 tolerance.
     w = th.omega(H_, g_, 2 * H_)
     assert w == pytest.approx(1.769149 * np.sqrt(g_ / H_), rel=2e-6)
@@ -45,7 +47,7 @@ def test_viscosity():
 
 
 def phi0(x, y, epsilon, H_, g_, L_):
-    """SPEC §2.1 velocity potential, written independently of the module."""
+    """method.md §2.1 velocity potential, written independently of the module."""
     k = 2 * np.pi / L_
     w = np.sqrt(g_ * k * np.tanh(k * H_))
     return -(epsilon * H_ * g_ / (2 * w)) * np.cosh(k * (y + H_)) / np.cosh(k * H_) * np.cos(k * x)
@@ -63,7 +65,7 @@ def test_initial_velocity_is_gradient_of_phi0():
     scale = np.sqrt(g_ * H_)
     assert np.max(np.abs(u - u_fd)) < 1e-8 * scale
     assert np.max(np.abs(v - v_fd)) < 1e-8 * scale
-    # SPEC §2.1: at x = 0 the surface first moves down, at x = lambda/2 it moves up.
+    # method.md §2.1 (phi ~ -cos kx): at x = 0 the surface first moves down, at x = lambda/2 it moves up.
     assert th.initial_velocity(0.0, 0.0, EPS, H_, g_, L_)[1] < 0
     assert th.initial_velocity(L_ / 2, 0.0, EPS, H_, g_, L_)[1] > 0
 
@@ -111,7 +113,7 @@ def test_initial_kinetic_energy_value():
 
 
 # ---------------------------------------------------------------------------------------
-# Lighthill (SPEC §3.1, §3.2)
+# Lighthill (method.md §3.1, §3.2)
 # ---------------------------------------------------------------------------------------
 
 
@@ -121,7 +123,7 @@ def test_lighthill_beta_values():
     assert th.lighthill_beta(np.inf, H, G, L) == 0.0
 
 
-LIGHTHILL_TABLE = {  # SPEC §3.3, "Reference E_k(t)/E_k(0) at t = nT"
+LIGHTHILL_TABLE = {  # reference E_k(t)/E_k(0) at t = nT, Lighthill (method.md §3.1) and exact (§3.3)
     500: [0.7555, 0.5707, 0.2461, 0.0606, 0.0149, 0.0037],
     1000: [0.8692, 0.7555, 0.4961, 0.2461, 0.1221, 0.0606],
     2000: [0.9323, 0.8692, 0.7043, 0.4961, 0.3494, 0.2461],
@@ -149,7 +151,7 @@ def test_lighthill_energies_sum_to_envelope():
 
 
 # ---------------------------------------------------------------------------------------
-# Dispersion relation (SPEC §3.3)
+# Dispersion relation (method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 ROOT_TABLE = [  # Re, beta_exact, beta_exact/beta_L, asymptote/beta_L, omega_d/omega
@@ -168,7 +170,7 @@ def test_exact_root_table(Re, beta, ratio, asym, wd):
     assert th.exact_beta(Re, H, G, L) == pytest.approx(beta, rel=1e-4)
     assert th.exact_beta(Re, H, G, L) / beta_L == pytest.approx(ratio, abs=5e-5)
     assert th.asymptotic_beta(Re, H, G, L) / beta_L == pytest.approx(asym, abs=5e-5)
-    # 1e-5: SPEC's 0.99942 at Re = 1000 is 0.9994146 (one unit off in the last digit).
+    # 1e-5: the table's 0.99942 at Re = 1000 is 0.9994146 (one unit off in the last digit).
     assert s.imag / th.omega(H, G, L) == pytest.approx(wd, abs=1e-5 if Re >= 500 else 5e-5)
 
 
@@ -213,7 +215,7 @@ def test_inviscid_root():
 @pytest.mark.parametrize("Re", [50, 500, 5000])
 def test_root_is_least_damped_collocation_mode(Re):
     # Independent check: the slowest oscillating eigenvalue of the collocated
-    # initial-value problem (Appendix A) is the dispersion root.
+    # initial-value problem (method.md §3.3) is the dispersion root.
     lam = th.linear_system(Re, H, G, L, N=120).eigenvalues()
     oscillating = lam[lam.imag > 0.1 * th.omega(H, G, L)]
     slowest = oscillating[np.argmax(oscillating.real)]
@@ -223,7 +225,7 @@ def test_root_is_least_damped_collocation_mode(Re):
 
 
 # ---------------------------------------------------------------------------------------
-# Spectral helpers (Appendix A)
+# Spectral helpers (the Chebyshev collocation of method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 
@@ -247,7 +249,7 @@ def test_clenshaw_curtis_weights():
 
 
 # ---------------------------------------------------------------------------------------
-# Time-domain exact linear solution (SPEC §3.3, Appendix A)
+# Time-domain exact linear solution (method.md §3.3)
 # ---------------------------------------------------------------------------------------
 
 
@@ -310,11 +312,12 @@ def fitted_total_energy_decay(Re, t0, t1, n=4001):
 
 @pytest.mark.parametrize("Re", [500, 5000])
 def test_fitted_decay_over_T_to_20T_is_exact_beta(Re):
-    # SPEC §3.3: "0.9250 vs 0.9252 at Re = 500, and 0.9762 vs 0.9765 at Re = 5000".
+    # beta_exact/beta_L = 0.9252 at Re = 500 and 0.9765 at Re = 5000 (method.md §3.3); a straight
+    # line through ln(E_k + E_p) over [T, 20T] gives 0.9250 and 0.9762.
     beta = fitted_total_energy_decay(Re, T, 20 * T)
     assert beta == pytest.approx(th.exact_beta(Re, H, G, L), rel=1e-3)
-    spec_fit = {500: 0.9250, 5000: 0.9762}[Re]
-    assert beta / th.lighthill_beta(Re, H, G, L) == pytest.approx(spec_fit, abs=1e-4)
+    fitted = {500: 0.9250, 5000: 0.9762}[Re]
+    assert beta / th.lighthill_beta(Re, H, G, L) == pytest.approx(fitted, abs=1e-4)
 
 
 def test_fitted_decay_over_T_to_5T_has_known_ripple_bias():
@@ -330,8 +333,10 @@ def test_fitted_decay_over_T_to_5T_has_known_ripple_bias():
 
 def test_exact_ek_maxima():
     tmax, vmax = th.exact_ek_maxima(2, 500, EPS, H, G, L)
-    np.testing.assert_allclose(tmax / T, [0.494, 0.995], atol=5e-4)  # SPEC §3.1
+    # the maxima near nT/2 (method.md §3.1, §3.3)
+    np.testing.assert_allclose(tmax / T, [0.494, 0.995], atol=5e-4)
     assert np.all(vmax < 1) and vmax[1] == pytest.approx(0.7718, abs=2e-4)
     tmax, vmax = th.exact_ek_maxima(40, 5000, EPS, H, G, L)
     assert tmax[-1] / T == pytest.approx(20.0, abs=1e-3)
-    assert vmax[-1] == pytest.approx(0.578, abs=5e-4)  # SPEC §10
+    # E_k(20T)/E_k(0) at Re 5000: the exact value the 20-period runs are compared with
+    assert vmax[-1] == pytest.approx(0.578, abs=5e-4)

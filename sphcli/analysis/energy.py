@@ -1,4 +1,4 @@
-"""Energy decay rate (SPEC §9, both methods) and the energy budget (SPEC part 0, "Beyond the paper").
+"""Energy decay rate (docs/method.md §9.3, both methods) and the energy budget (method.md §9.2).
 
 Method 1 (`fit_ek_maxima`): least squares of ln E_k at its local maxima (t ~ nT/2, n >= 1)
 against t. For E_k = E0 e^{-beta t} cos^2(omega t) the maxima sit at t_n = nT/2 - delta with a
@@ -63,7 +63,7 @@ def _peak_refine(t3, f3):
 
 
 def ek_maxima(t, ek, period: float):
-    """Local maxima of E_k near t = nT/2, n = 1, 2, ... (SPEC §9 method 1).
+    """Local maxima of E_k near t = nT/2, n = 1, 2, ... (method.md §9.3 method 1).
 
     In each window [nT/2 - T/4, nT/2 + T/4] the largest sample is taken if it is a true interior
     maximum (a sample on each side, not on the window edge); its time and value are refined by a
@@ -92,7 +92,7 @@ def ek_maxima(t, ek, period: float):
 
 
 def fit_ek_maxima(t, ek, period: float) -> DecayFit:
-    """beta = -slope of the least-squares line through ln E_k at its maxima (SPEC §9 method 1)."""
+    """beta = -slope of the least-squares line through ln E_k at its maxima (method.md §9.3 method 1)."""
     times, values = ek_maxima(t, ek, period)
     if times.size < 2:
         return DecayFit("ek_maxima", float("nan"), float("nan"), float("nan"), int(times.size),
@@ -108,7 +108,7 @@ def fit_ek_maxima(t, ek, period: float) -> DecayFit:
 
 def fit_em_ripple(t, em, omega: float, t_start: float, t_end: float | None = None) -> DecayFit:
     """beta from ln E_m = c - beta (t + sin(2 omega t)/(2 omega)) on [t_start, t_end]
-    (SPEC §9 method 2, with the cos^2 ripple of the dissipation rate taken into the model)."""
+    (method.md §9.3 method 2, with the cos^2 ripple of the dissipation rate taken into the model)."""
     t = np.asarray(t, dtype=float)
     em = np.asarray(em, dtype=float)
     t_end = float(t[-1]) if t_end is None else float(t_end)
@@ -128,7 +128,7 @@ def fit_em_ripple(t, em, omega: float, t_start: float, t_end: float | None = Non
 
 
 def effective_reynolds(beta: float, k: float, H: float, g: float) -> float:
-    """Re_eff = H sqrt(gH) / nu_eff with nu_eff = beta / (4 k^2) (SPEC §9)."""
+    """Re_eff = H sqrt(gH) / nu_eff with nu_eff = beta / (4 k^2) (method.md §9.3)."""
     if not (beta > 0):
         return float("inf") if beta == 0 else float("nan")
     return H * math.sqrt(g * H) / (beta / (4.0 * k * k))
@@ -202,7 +202,8 @@ def period_drift(per_period: list[dict], key: str = "ek_maxima") -> float:
 
 
 def analyze_energy(run, skip_periods: float = 1.0) -> dict:
-    """Decay rates (both SPEC §9 methods) with beta/beta_L, beta/beta_exact, Re_eff, and the budget."""
+    """Decay rates (both methods of method.md §9.3) with beta/beta_L, beta/beta_exact, Re_eff,
+    and the budget."""
     from .. import theory
 
     case = run.case

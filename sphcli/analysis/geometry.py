@@ -1,4 +1,5 @@
-"""Where particles sit in the tank: depth below the free surface, interior masks (SPEC §1, §8)."""
+"""Where particles sit in the tank: depth below the free surface, interior masks
+(docs/method.md §1, §8.1)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +8,7 @@ import numpy as np
 def surface_elevation(x, y, L: float, dx: float, column: float | None = None):
     """Free-surface height eta(x) at the points x: top particle of each column of width `column`
     (default 2dx) plus dx/2, linearly interpolated between column centres (the lattice's fluid
-    edge lies half a spacing beyond its outermost particle line, SPEC §1)."""
+    edge lies half a spacing beyond its outermost particle line, method.md §1)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     w = 2.0 * dx if column is None else float(column)
@@ -29,7 +30,7 @@ def depth_below_surface(x, y, L: float, dx: float):
 
 def interior_mask(x, y, L: float, H: float, dx: float, margin: float):
     """Particles farther than `margin` from both side walls, the bottom and the free surface
-    (SPEC §8 samples: margin = 2h, so that every sample has a complete kernel support)."""
+    (method.md §8.1 samples: margin = 2h, so that every sample has a complete kernel support)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     d = depth_below_surface(x, y, L, dx)

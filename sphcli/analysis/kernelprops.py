@@ -1,4 +1,4 @@
-"""Kernel property table and Fourier spectra (SPEC §4, paper figures 1 and 2)."""
+"""Kernel property table and Fourier spectra (docs/method.md §4, paper figures 1 and 2)."""
 from __future__ import annotations
 
 import math
@@ -12,7 +12,7 @@ PAPER_DX_H = (0.5, 2.0 / 9.0)
 
 
 def lattice_neighbours(dx_h: float) -> int:
-    """Lattice points j != i with q_ij < 2 on a Cartesian lattice of spacing dx (SPEC §4.3)."""
+    """Lattice points j != i with q_ij < 2 on a Cartesian lattice of spacing dx (method.md §1)."""
     R = 2.0 / dx_h            # support radius in lattice spacings
     m = int(math.ceil(R)) + 1
     i = np.arange(-m, m + 1)
@@ -22,7 +22,7 @@ def lattice_neighbours(dx_h: float) -> int:
 
 
 def spectrum(name: str, k_n) -> np.ndarray:
-    """W^(k_n) = 2 pi int_0^2 w(q) J0(2 pi k_n q) q dq, normalised W^(0) = 1 (SPEC §4.4)."""
+    """W^(k_n) = 2 pi int_0^2 w(q) J0(2 pi k_n q) q dq, normalised W^(0) = 1 (method.md §4.4)."""
     return Kernel(name).fourier(np.atleast_1d(np.asarray(k_n, dtype=float)))
 
 
@@ -41,7 +41,7 @@ def first_sign_change(name: str, k_max: float = 3.0, dk: float = 0.01) -> float:
 
 def spectra_crossover(a: str = "wendland_c2", b: str = "renormalized_gaussian",
                       bracket=(0.9, 1.4)) -> float:
-    """k_n where |W^_b| falls below W^_a (SPEC §4.4: 1.083 for WC2 vs RGK)."""
+    """k_n where |W^_b| falls below W^_a (method.md §4.4; 1.083 for WC2 vs RGK)."""
     from scipy.optimize import brentq
 
     def gap(k):
@@ -55,7 +55,7 @@ def spectra_crossover(a: str = "wendland_c2", b: str = "renormalized_gaussian",
 
 def kernel_properties(name: str) -> dict:
     """One row of `sphwave kernels`: normalisation, W(0) h^2, W'' zero, second moment,
-    lattice neighbours at dx/h = 0.5 and 0.222, first sign change of the spectrum (SPEC §4)."""
+    lattice neighbours at dx/h = 0.5 and 0.222, first sign change of the spectrum (method.md §4)."""
     k = Kernel(name)
     info = KERNELS[name]
     return dict(

@@ -24,7 +24,7 @@ def pair_chunks(x, y, targets, radius: float, chunk: int | None = None,
     `x, y` are the coordinates of every source particle; `targets` an integer index array into
     them (e.g. the fluid particles, with ghosts as extra sources). `i` is the position of the
     target within `targets[start:start+count]` (0-based inside the chunk), `j` a source index,
-    and r_ij = r_i - r_j (SPEC §5 notation). The pair i = j is left out unless include_self.
+    and r_ij = r_i - r_j (the notation of docs/method.md). The pair i = j is left out unless include_self.
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)

@@ -1,6 +1,6 @@
 """Figures of the analyses (matplotlib, Agg backend, imported lazily: start-up time matters).
 
-Axes use the non-dimensional units of SPEC: t sqrt(g/H), x/H, y/H, omega sqrt(H/g), q = r/h,
+Axes use the non-dimensional units of docs/method.md: t sqrt(g/H), x/H, y/H, omega sqrt(H/g), q = r/h,
 E/E(0). Every function writes one file and returns its path.
 """
 from __future__ import annotations
@@ -48,7 +48,7 @@ def run_label(case) -> str:
 
 
 def plot_energy_decay(runs, path, log: bool = False, maxima=None, arrangement: bool = False) -> Path:
-    """E_k/E_k(0) against t sqrt(g/H) for all runs, with the Lighthill (SPEC §3.1) and exact
+    """E_k/E_k(0) against t sqrt(g/H) for all runs, with the Lighthill (method.md §3.1) and exact
     linear (§3.3) curves of each distinct physical set-up (paper figs. 5, 10, 12, 16).
 
     `runs` is a list of Run objects; `maxima` an optional list (per run) of (times, values) of
@@ -230,7 +230,7 @@ def plot_kernels(names, path) -> Path:
 
 
 def plot_spectra(names, path, crossover: float | None = None, k_max: float = 3.0) -> Path:
-    """|W^(k_n)| on a log axis, k_n = kappa h/(2 pi) in [0, 3] (SPEC §4.4, paper fig. 2);
+    """|W^(k_n)| on a log axis, k_n = kappa h/(2 pi) in [0, 3] (method.md §4.4, paper fig. 2);
     negative lobes drawn dashed."""
     from ..kernels import KERNELS
     from .kernelprops import spectrum

@@ -1,4 +1,4 @@
-"""Radial particle density function (Robinson) and a clustering index (SPEC §8).
+"""Radial particle density function (Robinson) and a clustering index (docs/method.md §8.1).
 
     N_p(b)   = sum_{i in S} sum_{j != i} 1[q_ij in bin b],    q_ij = |r_ij| / h < 2
     rho_r(b) = N_p(b) / (|S| n0 A_b h^2),   A_b = pi (q_hi^2 - q_lo^2) = 2 pi q_b dq,   n0 = 1/dx^2
@@ -26,7 +26,7 @@ Q_MAX = 2.0
 
 
 def bin_edges(dq: float, q_max: float = Q_MAX) -> np.ndarray:
-    """Edges 0, dq/2, 3dq/2, ..., q_max: bins centred on k*dq (SPEC §8 bins of width dq)."""
+    """Edges 0, dq/2, 3dq/2, ..., q_max: bins centred on k*dq (method.md §8.1 bins of width dq)."""
     nb = int(math.floor(q_max / dq - 0.5 + 1e-9))
     edges = np.concatenate([[0.0], (np.arange(nb + 1) + 0.5) * dq])
     edges = edges[edges < q_max - 1e-12]
@@ -35,7 +35,7 @@ def bin_edges(dq: float, q_max: float = Q_MAX) -> np.ndarray:
 
 def radial_density(x, y, h: float, n0: float, samples=None, dq: float = 0.01, dx: float | None = None,
                    q_max: float = Q_MAX) -> dict:
-    """rho_r(q) of SPEC §8 for sample particles `samples` (index array or mask; default all).
+    """rho_r(q) of method.md §8.1 for sample particles `samples` (index array or mask; default all).
 
     Pairs are counted with every other particle in (x, y). Returns q (bin centres), edges,
     rho_r, counts (N_p per sample particle per bin), n_samples, n_pairs and, when dx is given,
@@ -75,14 +75,14 @@ def radial_density(x, y, h: float, n0: float, samples=None, dq: float = 0.01, dx
 
 
 def sample_mask(snap: dict, case, all_particles: bool = False) -> np.ndarray:
-    """SPEC §8 samples: particles farther than 2h from walls and free surface (or all)."""
+    """method.md §8.1 samples: particles farther than 2h from walls and free surface (or all)."""
     if all_particles:
         return np.ones(snap["x"].size, dtype=bool)
     return interior_mask(snap["x"], snap["y"], case.L, case.physics.H, case.dx, 2.0 * case.h)
 
 
 def lattice_reference(case, all_particles: bool = False, dq: float = 0.01) -> dict:
-    """rho_r of the initial Cartesian lattice (SPEC §1), same sampling rule, for comparison."""
+    """rho_r of the initial Cartesian lattice (method.md §1), same sampling rule, for comparison."""
     from ..solver.lattice import lattice_positions
 
     x, y = lattice_positions(case.nx, case.ny, case.dx)
@@ -92,7 +92,7 @@ def lattice_reference(case, all_particles: bool = False, dq: float = 0.01) -> di
 
 
 def analyze_rdf(run, index: int, all_particles: bool = False, dq: float = 0.01) -> dict:
-    """rho_r(q) and clustering index of snapshot `index` (SPEC §8)."""
+    """rho_r(q) and clustering index of snapshot `index` (method.md §8.1)."""
     case = run.case
     snap = run.snapshot(index)
     mask = sample_mask(snap, case, all_particles)

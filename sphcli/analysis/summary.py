@@ -31,9 +31,10 @@ def regular_snapshots(run) -> list[tuple[int, float, int]]:
 
 def run_summary(run_dir: str | Path) -> dict:
     """The report's figures for one run directory, each part computed independently (a part that
-    fails leaves None and a note): decay rates by both SPEC §9 fits (β/β_L, β/β_exact, Re_eff;
-    the flat keys are the E_k-maxima fit), the energy budget split at the last output (fractions
-    of E_m(0)), the vorticity noise index and the clustering index at the last regular snapshot."""
+    fails leaves None and a note): decay rates by both fits of docs/method.md §9.3 (β/β_L,
+    β/β_exact, Re_eff; the flat keys are the E_k-maxima fit), the energy budget split at the last
+    output (fractions of E_m(0)), the vorticity noise index and the clustering index at the last
+    regular snapshot."""
     from ..runfile import open_run
 
     run = open_run(run_dir)

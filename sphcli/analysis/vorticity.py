@@ -1,15 +1,15 @@
-"""Vorticity from the first-order corrected SPH gradient, ghosts included (SPEC §7).
+"""Vorticity from the first-order corrected SPH gradient, ghosts included (docs/method.md §7).
 
-    A_i    = sum_j grad_i W_ij V_j (x) (r_j - r_i)       (= B_i^T of SPEC §7; A -> I in the bulk)
+    A_i    = sum_j grad_i W_ij V_j (x) (r_j - r_i)       (= B_i^T of method.md §7; A -> I in the bulk)
     (grad f)_i = A_i^{-1} sum_j (f_j - f_i) grad_i W_ij V_j
     omega_i    = (dv/dx)_i - (du/dy)_i
 
 The corrected estimate is exact for every linear field wherever A_i is invertible, truncated
 supports at the free surface included. `corrected=False` gives the plain SPH estimate (no A^-1)
-for comparison. Sums run over fluid and mirrored ghost particles (free-slip velocities, SPEC §6).
+for comparison. Sums run over fluid and mirrored ghost particles (free-slip velocities, method.md §6).
 
 Noise figure of merit (`vorticity_noise`): the potential wave has no vorticity outside the
-viscous surface layer of thickness delta = sqrt(2 nu/omega) (SPEC §3.3), and what a healthy run
+viscous surface layer of thickness delta = sqrt(2 nu/omega) (method.md §3.3), and what a healthy run
 has there is smooth on the kernel scale; particle noise is not. So
 
     N_omega = rms( omega - S[omega] ) / (k u_rms)     over particles deeper than max(2h, 5 delta)
@@ -37,7 +37,7 @@ DET_MIN = 1e-6   # A_i with det below this (a nearly isolated particle) falls ba
 
 def velocity_gradients(x, y, u, v, vol, n_targets: int, h: float, kernel: str,
                        corrected: bool = True) -> dict:
-    """Gradients du/dx, du/dy, dv/dx, dv/dy and vorticity at the first n_targets points (SPEC §7).
+    """Gradients du/dx, du/dy, dv/dx, dv/dy and vorticity at the first n_targets points (method.md §7).
 
     All points (targets and extra sources such as ghosts) enter the sums with volumes `vol`.
     Returns a dict of arrays (length n_targets): dudx, dudy, dvdx, dvdy, omega, detA, and the
@@ -81,7 +81,7 @@ def velocity_gradients(x, y, u, v, vol, n_targets: int, h: float, kernel: str,
 
 
 def snapshot_gradients(snap: dict, case, corrected: bool = True) -> dict:
-    """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (SPEC §6, §7);
+    """Velocity gradients of a snapshot's fluid particles with free-slip ghosts (method.md §6, §7);
     the fluid-plus-ghost arrays are returned under 'arrays' (n_fluid under 'n')."""
     from ..solver.postghosts import with_ghosts
 
@@ -94,7 +94,7 @@ def snapshot_gradients(snap: dict, case, corrected: bool = True) -> dict:
 
 def ghost_vorticity(omega: np.ndarray, arrays: dict, n: int) -> np.ndarray:
     """omega of fluid then ghosts: a single mirror flips the sign of omega, a corner ghost (two
-    mirrors) keeps it (SPEC §6)."""
+    mirrors) keeps it (method.md §6)."""
     from ..solver.ghosts import CORNER_LEFT, CORNER_RIGHT
 
     kind = arrays["kind"][n:]
@@ -118,7 +118,7 @@ def shepard_average(x, y, f, vol, n_targets: int, h: float, kernel: str) -> np.n
 
 
 def surface_layer_thickness(case) -> float:
-    """Viscous (Stokes) surface-layer thickness delta = sqrt(2 nu / omega) (SPEC §3.3)."""
+    """Viscous (Stokes) surface-layer thickness delta = sqrt(2 nu / omega) (method.md §3.3)."""
     return math.sqrt(2.0 * case.nu / case.omega)
 
 
@@ -152,7 +152,7 @@ def vorticity_noise(snap: dict, omega: np.ndarray, case, em: float, omega_smooth
 
 
 def strain_dissipation(grads: dict, m: np.ndarray, rho: np.ndarray, nu: float) -> float:
-    """Physical dissipation -2 mu int D:D dV = -2 nu sum_i m_i D:D_i (SPEC part 0), in W/m."""
+    """Physical dissipation -2 mu int D:D dV = -2 nu sum_i m_i D:D_i (method.md §3.1), in W/m."""
     dudx, dudy, dvdx, dvdy = (grads[k] for k in ("dudx", "dudy", "dvdx", "dvdy"))
     exy = 0.5 * (dudy + dvdx)
     dd = dudx ** 2 + 2.0 * exy ** 2 + dvdy ** 2
@@ -185,7 +185,7 @@ def store_vorticity(run, result: dict) -> str:
     from ..runfile import snapshot_name, store_analysis
 
     attrs = dict(t=result["t"], step=result["step"],
-                 method="first-order corrected SPH gradient with ghosts (SPEC §7)")
+                 method="first-order corrected SPH gradient with ghosts (docs/method.md §7)")
     attrs.update({k: result[k] for k in ("noise_index", "bulk_index", "bulk_rms", "surface_max",
                                          "P_ratio") if k in result})
     return store_analysis(run.file, f"analysis/vorticity/{snapshot_name(result['index'])}",

@@ -1,4 +1,4 @@
-"""Energies of the fluid particles (SPEC §9) and the health check that stops unstable runs."""
+"""Energies of the fluid particles (docs/method.md §9.1) and the health check that stops unstable runs."""
 import math
 
 import numba as nb
@@ -17,7 +17,7 @@ HEALTH_MESSAGES = {
 
 @nb.njit(cache=True)
 def energies(n, X, Y, U, V, RHO, m, y_init, g, rho0, c0, eos, gamma):
-    """E_k = 1/2 sum m|u|^2, E_p = g sum m (y - y0), E_c = sum m e(rho) (SPEC §9), per unit width."""
+    """E_k = 1/2 sum m|u|^2, E_p = g sum m (y - y0), E_c = sum m e(rho) (method.md §9.1), per unit width."""
     ek = 0.0
     ep = 0.0
     ec = 0.0

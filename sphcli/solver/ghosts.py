@@ -1,4 +1,4 @@
-"""Mirrored free-slip ghost particles with corner ghosts (SPEC §6, Colagrossi & Landrini 2003).
+"""Mirrored free-slip ghost particles with corner ghosts (docs/method.md §6, Colagrossi & Landrini 2003).
 
 Walls: left x = 0, right x = L, bottom y = -H. A ghost is a fluid particle's mirror image
 across a wall (or a point reflection through a bottom corner); it is rebuilt from its parent

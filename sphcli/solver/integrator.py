@@ -1,4 +1,4 @@
-"""Classical fourth-order Runge-Kutta on (x, y, u, v, rho) (SPEC §5.3), without allocation.
+"""Classical fourth-order Runge-Kutta on (x, y, u, v, rho) (docs/method.md §5.3), without allocation.
 
 Per stage s with derivative k_s:  acc += w_acc k_s  and  z = z_base + dt_stage k_s,
 with (w_acc, dt_stage) = (1, dt/2), (2, dt/2), (2, dt), then z = z_base + dt/6 acc.

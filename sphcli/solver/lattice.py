@@ -1,4 +1,4 @@
-"""Initial particle lattice and state (SPEC §1, §2)."""
+"""Initial particle lattice and state (docs/method.md §1, §2)."""
 from __future__ import annotations
 
 import numpy as np
