@@ -1,12 +1,24 @@
 """Conservation and symmetry (issue 15): Newton's third law of the fluid-fluid pair forces, the
 standing wave's mirror symmetry, E_m of an inviscid Tait run, the thermodynamic consistency of
 the EOS with the stored internal energy, and the order of the time integrator."""
+import numba
 import numpy as np
 import pytest
 
 from sphcli.case import load_case
 from sphcli.solver.rhs import RHO, U, V, X, Y
 from sphcli.solver.simulation import Simulation
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """One numba thread: these lattices (200-800 particles) run as fast on one, and two threads
+    on a busy 2-core machine wait on each other at every parallel region (measured: this file
+    with the fast decay guard, 9 s on one thread, 215 s on two, the machine's other load ~4)."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
 
 
 def make_case(**over):

@@ -104,9 +104,11 @@ def test_each_option_gives_the_same_trajectories_through_both_pair_loops(option,
 
 
 @pytest.mark.parametrize("kernel", KERNEL_NAMES)
-def test_every_kernel_gives_the_same_trajectories_through_both_pair_loops_in_three_chunks(kernel):
-    """Three chunks on however many threads there are: the chunked buffer path runs even on a
-    one-thread machine (uneven chunks: particle counts 97/96/95 at H/dx 12)."""
+def test_every_kernel_gives_the_same_trajectories_through_both_pair_loops_in_three_chunks(
+        kernel, threads):
+    """Three chunks on one thread: the chunked buffer path runs whatever the machine (uneven
+    chunks: particle counts 97/96/95 at H/dx 12)."""
+    threads(1)
     fast, plain = run_both({"discretization.kernel": kernel}, chunks=3)
     assert fast.bounds.size - 1 == 3 and np.diff(fast.bounds).min() > 0
     assert_same(fast, plain)

@@ -46,8 +46,20 @@ def test_short_viscous_run_has_the_linear_period_and_decay_rate(tmp_path_factory
 DECAY_GUARD = {"wendland_c2": 1.114, "renormalized_gaussian": 1.002}
 
 
+@pytest.fixture
+def one_thread():
+    """800 particles run as fast on one numba thread, and two threads on a busy 2-core machine
+    wait on each other at every parallel region (measured: 2 s on one, 22-89 s on two)."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)
+
+
 @pytest.mark.parametrize("kernel", list(DECAY_GUARD))
-def test_fast_decay_guard_pins_the_viscous_decay_rate_to_3_percent(kernel):
+def test_fast_decay_guard_pins_the_viscous_decay_rate_to_3_percent(kernel, one_thread):
     from sphcli.solver.simulation import Simulation
 
     case = load_case("cases/standing_wave.yaml", [
