@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from contextlib import nullcontext
 from pathlib import Path
 from typing import List, Optional
 
@@ -45,6 +46,20 @@ def _open(path: Path):
         return run
     except _user_errors() as exc:
         fail(str(exc))
+
+
+def _store_lock(run, what: str):
+    """The run directory's writer lock, held while an analysis stores its result in run.h5: with
+    another writer at work the command stops at once (one line `error:`, exit 2). A directory
+    that cannot be locked (a read-only run) gets none; the result is printed, not stored."""
+    from .lock import RunDirLocked, run_dir_lock
+
+    try:
+        return run_dir_lock(run.dir, what).acquire()
+    except RunDirLocked as exc:
+        fail(str(exc))
+    except OSError:
+        return nullcontext()
 
 
 def _check_format(fmt: str) -> str:
@@ -280,59 +295,62 @@ def vorticity(
     if vmax is not None and not (vmax > 0 and math.isfinite(vmax)):
         fail(f"--vmax {vmax}: must be a positive number")
     run = _open(run_path)
-    indices = _select_snapshots(run, at)
-    d = None if no_plot else _out_dir(out, run.dir)
-    rows, figures = [], []
-    for i in indices:
-        try:
-            res = analyze_vorticity(run, i, corrected=not uncorrected)
-        except _user_errors() as exc:
-            fail(str(exc))
-        stored = None
-        if not uncorrected:
+    with _store_lock(run, "sphwave analyze vorticity") if not uncorrected else nullcontext():
+        indices = _select_snapshots(run, at)
+        d = None if no_plot else _out_dir(out, run.dir)
+        rows, figures = [], []
+        for i in indices:
             try:
-                stored = store_vorticity(run, res)
-            except _STORE_ERRORS as exc:
-                warn(f"{run.file}: vorticity not stored ({_why(exc)})")
-        if d is not None:
-            from .analysis.plots import plot_vorticity
+                res = analyze_vorticity(run, i, corrected=not uncorrected)
+            except _user_errors() as exc:
+                fail(str(exc))
+            stored = None
+            if not uncorrected:
+                try:
+                    stored = store_vorticity(run, res)
+                except _STORE_ERRORS as exc:
+                    warn(f"{run.file}: vorticity not stored ({_why(exc)})")
+            if d is not None:
+                from .analysis.plots import plot_vorticity
 
-            tag = "_uncorrected" if uncorrected else ""
-            try:
-                figures.append(plot_vorticity(res["snapshot"], res["omega"], run.case,
-                                              d / f"vorticity{tag}_{i:06d}.{fmt}", vmax=vmax,
-                                              title_extra=" (uncorrected)" if uncorrected else ""))
-            except OSError as exc:
-                fail(f"{d}: cannot write figure ({exc.strerror or exc})")
-        row = {k: v for k, v in res.items() if k not in ("omega", "snapshot")}
-        row["stored"] = stored
-        rows.append(row)
-    if json_out:
-        _print_json(dict(run=str(run.dir), snapshots=rows, figures=[str(p) for p in figures]))
-        return
-    from rich.table import Table
+                tag = "_uncorrected" if uncorrected else ""
+                try:
+                    figures.append(plot_vorticity(
+                        res["snapshot"], res["omega"], run.case,
+                        d / f"vorticity{tag}_{i:06d}.{fmt}", vmax=vmax,
+                        title_extra=" (uncorrected)" if uncorrected else ""))
+                except OSError as exc:
+                    fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+            row = {k: v for k, v in res.items() if k not in ("omega", "snapshot")}
+            row["stored"] = stored
+            rows.append(row)
+        if json_out:
+            _print_json(dict(run=str(run.dir), snapshots=rows, figures=[str(p) for p in figures]))
+            return
+        from rich.table import Table
 
-    from rich import box
+        from rich import box
 
-    tab = Table(title=f"Vorticity, {_short(run)} ({'plain' if uncorrected else 'corrected'} "
-                      "gradient, ghosts included)", title_style="bold", box=box.SIMPLE_HEAD)
-    for col in ("t/T", "noise N_ω", "rms ω bulk", "max |ω| surface", "P_ν/P_D", "singular"):
-        tab.add_column(col, justify="right")
-    for r in rows:
-        tab.add_row(_f(r["periods"], "{:.3g}"), _f(r["noise_index"], "{:.3e}"),
-                    _f(r["bulk_rms"], "{:.3e}"), _f(r["surface_max"], "{:.3e}"),
-                    _f(r.get("P_ratio"), "{:.4f}"), str(r["n_singular"]))
-    console.print(tab)
-    console.print(f"ω in units of sqrt(g/H); bulk = deeper than {rows[0]['layer_depth']:.3g} H "
-                  "= max(2h, 5δ), δ = sqrt(2ν/ω) the viscous surface layer; noise N_ω = "
-                  "rms(ω - S[ω]) over the bulk / (k u_rms), S the kernel (Shepard) average, "
-                  "u_rms = sqrt(2E_m/M): ~1e-3 clean, ≳ 1e-2 noisy; P_ν/P_D: viscous-term power "
-                  "over -2μ∫D:D dV from the corrected gradients", highlight=False)
-    stored = [r["stored"] for r in rows if r["stored"]]
-    if stored:
-        console.print(f"stored in {run.file}: /analysis/vorticity/ "
-                      + " ".join(n.rsplit("/", 1)[-1] for n in stored), highlight=False)
-    _print_figures(figures)
+        tab = Table(title=f"Vorticity, {_short(run)} ({'plain' if uncorrected else 'corrected'} "
+                          "gradient, ghosts included)", title_style="bold", box=box.SIMPLE_HEAD)
+        for col in ("t/T", "noise N_ω", "rms ω bulk", "max |ω| surface", "P_ν/P_D", "singular"):
+            tab.add_column(col, justify="right")
+        for r in rows:
+            tab.add_row(_f(r["periods"], "{:.3g}"), _f(r["noise_index"], "{:.3e}"),
+                        _f(r["bulk_rms"], "{:.3e}"), _f(r["surface_max"], "{:.3e}"),
+                        _f(r.get("P_ratio"), "{:.4f}"), str(r["n_singular"]))
+        console.print(tab)
+        console.print(f"ω in units of sqrt(g/H); bulk = deeper than "
+                      f"{rows[0]['layer_depth']:.3g} H = max(2h, 5δ), δ = sqrt(2ν/ω) the viscous "
+                      "surface layer; noise N_ω = rms(ω - S[ω]) over the bulk / (k u_rms), S the "
+                      "kernel (Shepard) average, u_rms = sqrt(2E_m/M): ~1e-3 clean, ≳ 1e-2 noisy; "
+                      "P_ν/P_D: viscous-term power over -2μ∫D:D dV from the corrected gradients",
+                      highlight=False)
+        stored = [r["stored"] for r in rows if r["stored"]]
+        if stored:
+            console.print(f"stored in {run.file}: /analysis/vorticity/ "
+                          + " ".join(n.rsplit("/", 1)[-1] for n in stored), highlight=False)
+        _print_figures(figures)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -359,55 +377,56 @@ def rdf(
     if not (0.0 < dq <= 0.5):
         fail(f"--dq {dq}: must be in (0, 0.5]")
     run = _open(run_path)
-    indices = _select_snapshots(run, at)
-    d = None if no_plot else _out_dir(out, run.dir)
-    ref = lattice_reference(run.case, all_particles, dq=dq)
-    rows, figures = [], []
-    for i in indices:
-        try:
-            res = analyze_rdf(run, i, all_particles=all_particles, dq=dq)
-        except _user_errors() as exc:
-            fail(str(exc))
-        try:
-            res["stored"] = store_rdf(run, res)
-        except _STORE_ERRORS as exc:
-            res["stored"] = None
-            warn(f"{run.file}: rdf not stored ({_why(exc)})")
-        if d is not None:
-            from .analysis.plots import plot_rdf
-
-            tag = "_all" if all_particles else ""
+    with _store_lock(run, "sphwave analyze rdf"):
+        indices = _select_snapshots(run, at)
+        d = None if no_plot else _out_dir(out, run.dir)
+        ref = lattice_reference(run.case, all_particles, dq=dq)
+        rows, figures = [], []
+        for i in indices:
             try:
-                figures.append(plot_rdf(res, ref, run.case, d / f"rdf{tag}_{i:06d}.{fmt}"))
-            except OSError as exc:
-                fail(f"{d}: cannot write figure ({exc.strerror or exc})")
-        rows.append(res)
-    if json_out:
-        keep = ("index", "t", "periods", "step", "n_samples", "n_pairs", "clustering",
-                "inner_share", "all_particles", "dq", "q", "rho_r")
-        _print_json(dict(run=str(run.dir), lattice_clustering=ref["clustering"],
-                         snapshots=[{k: r[k] for k in keep} for r in rows],
-                         figures=[str(p) for p in figures]))
-        return
-    from rich.table import Table
+                res = analyze_rdf(run, i, all_particles=all_particles, dq=dq)
+            except _user_errors() as exc:
+                fail(str(exc))
+            try:
+                res["stored"] = store_rdf(run, res)
+            except _STORE_ERRORS as exc:
+                res["stored"] = None
+                warn(f"{run.file}: rdf not stored ({_why(exc)})")
+            if d is not None:
+                from .analysis.plots import plot_rdf
 
-    from rich import box
+                tag = "_all" if all_particles else ""
+                try:
+                    figures.append(plot_rdf(res, ref, run.case, d / f"rdf{tag}_{i:06d}.{fmt}"))
+                except OSError as exc:
+                    fail(f"{d}: cannot write figure ({exc.strerror or exc})")
+            rows.append(res)
+        if json_out:
+            keep = ("index", "t", "periods", "step", "n_samples", "n_pairs", "clustering",
+                    "inner_share", "all_particles", "dq", "q", "rho_r")
+            _print_json(dict(run=str(run.dir), lattice_clustering=ref["clustering"],
+                             snapshots=[{k: r[k] for k in keep} for r in rows],
+                             figures=[str(p) for p in figures]))
+            return
+        from rich.table import Table
 
-    tab = Table(title=f"Radial particle density, {_short(run)} "
-                      f"({'all particles' if all_particles else 'samples > 2h from walls and surface'})",
-                title_style="bold", box=box.SIMPLE_HEAD)
-    for col in ("t/T", "samples", "pairs/sample", "clustering", "peak ρ_r", "lattice peak"):
-        tab.add_column(col, justify="right")
-    for r in rows:
-        tab.add_row(_f(r["periods"], "{:.3g}"), str(r["n_samples"]),
-                    _f(r["n_pairs"] / max(r["n_samples"], 1), "{:.2f}"),
-                    _f(r["clustering"], "{:.3e}"), _f(float(r["rho_r"].max()), "{:.3g}"),
-                    _f(float(ref["rho_r"].max()), "{:.3g}"))
-    console.print(tab)
-    where = f"; stored in {run.file}: /analysis/rdf" if any(r["stored"] for r in rows) else ""
-    console.print("clustering = share of the pairs within 2h closer than dx/2 (0 for the initial "
-                  f"lattice){where}", highlight=False)
-    _print_figures(figures)
+        from rich import box
+
+        tab = Table(title=f"Radial particle density, {_short(run)} "
+                          f"({'all particles' if all_particles else 'samples > 2h from walls and surface'})",
+                    title_style="bold", box=box.SIMPLE_HEAD)
+        for col in ("t/T", "samples", "pairs/sample", "clustering", "peak ρ_r", "lattice peak"):
+            tab.add_column(col, justify="right")
+        for r in rows:
+            tab.add_row(_f(r["periods"], "{:.3g}"), str(r["n_samples"]),
+                        _f(r["n_pairs"] / max(r["n_samples"], 1), "{:.2f}"),
+                        _f(r["clustering"], "{:.3e}"), _f(float(r["rho_r"].max()), "{:.3g}"),
+                        _f(float(ref["rho_r"].max()), "{:.3g}"))
+        console.print(tab)
+        where = f"; stored in {run.file}: /analysis/rdf" if any(r["stored"] for r in rows) else ""
+        console.print("clustering = share of the pairs within 2h closer than dx/2 (0 for the initial "
+                      f"lattice){where}", highlight=False)
+        _print_figures(figures)
 
 
 # ---------------------------------------------------------------------------------------------

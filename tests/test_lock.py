@@ -202,3 +202,51 @@ def test_the_lock_is_reentrant_in_a_thread_and_exclusive_between_threads(tmp_pat
     with h5py.File(d / "x.h5", "w"):
         pass
     assert not run_dir_lock(d / "x.h5").held
+
+
+def test_analyses_that_store_into_the_run_are_refused_while_another_writer_holds_it(
+        tiny_run, holder):
+    """`analyze vorticity` (unless --uncorrected, which stores nothing) and `analyze rdf` take
+    the run directory's lock before computing: a second writer gets one line and exit 2."""
+    proc = holder(tiny_run)
+    before = {p.name: p.stat().st_mtime_ns for p in tiny_run.rglob("*") if p.is_file()}
+    for cmd in (["analyze", "vorticity"], ["analyze", "rdf", "--all"]):
+        res = runner.invoke(app, [*cmd, str(tiny_run), "--no-plot", "--json"])
+        assert res.exit_code == 2, res.output
+        assert f"in use by test holder (pid {proc.pid} on " in one_error_line(res.stderr)
+    res = runner.invoke(app, ["analyze", "vorticity", str(tiny_run), "--uncorrected", "--no-plot",
+                              "--json"])
+    assert res.exit_code == 0, res.output
+    assert {p.name: p.stat().st_mtime_ns for p in tiny_run.rglob("*") if p.is_file()} == before
+    proc.kill()
+    proc.wait()
+    for cmd in (["analyze", "vorticity"], ["analyze", "rdf", "--all"]):      # free: stored
+        res = runner.invoke(app, [*cmd, str(tiny_run), "--no-plot", "--json"])
+        assert res.exit_code == 0, res.output
+        assert read_holder(tiny_run) is None           # the analysis released its lock
+    with h5py.File(tiny_run / "run.h5") as f:
+        assert "analysis/vorticity" in f and "analysis/rdf" in f
+
+
+def test_an_analysis_of_a_run_it_cannot_lock_is_printed_not_stored(tiny_run, monkeypatch):
+    """A run directory that cannot be locked (read-only) is still analysed: the result is
+    printed, and its store fails with one warning."""
+    from sphcli import lock
+
+    class ReadOnly:
+        def __init__(self, *a, **kw):
+            pass
+
+        def acquire(self):
+            raise PermissionError(13, "Permission denied")
+
+        __enter__ = acquire
+
+        def __exit__(self, *exc):
+            return False
+
+    monkeypatch.setattr(lock, "run_dir_lock", ReadOnly)
+    res = runner.invoke(app, ["analyze", "rdf", "--all", str(tiny_run), "--no-plot", "--json"])
+    assert res.exit_code == 0, res.output
+    warn = [line for line in res.stderr.splitlines() if line.strip()]
+    assert len(warn) == 1 and warn[0].startswith("warning:") and "not stored" in warn[0], warn

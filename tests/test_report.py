@@ -133,6 +133,37 @@ def test_run_summary_is_cached_until_the_run_file_changes(tiny_sweep, monkeypatc
         cached_run_summary(d)
 
 
+def test_summary_json_is_written_crash_safely(tiny_sweep, monkeypatch):
+    """RUN_DIR/summary.json goes through a temporary file, fsynced and renamed (sphcli.atomic):
+    a full disk leaves the previous summary.json and no temporary."""
+    import errno
+
+    d = tiny_sweep.runs[0].run_dir
+    path = d / "summary.json"
+    cached_run_summary(d)
+    first = path.read_bytes()
+    events = []
+    real_fsync = os.fsync
+
+    def fsync(fd):
+        events.append(("fsync", os.readlink(f"/proc/self/fd/{fd}")))
+        return real_fsync(fd)
+
+    def full_disk(src, dst, *a, **kw):
+        events.append(("replace", str(src), str(dst)))
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    monkeypatch.setattr(os, "replace", full_disk)
+    summary = cached_run_summary(d, refresh=True)       # computed and returned all the same
+    monkeypatch.undo()
+    tmp = str(d / f".summary.json.tmp{os.getpid()}")
+    assert [e for e in events if "summary.json" in e[1]] == [("fsync", tmp),
+                                                           ("replace", tmp, str(path))]
+    assert path.read_bytes() == first and not Path(tmp).exists()
+    assert json.loads(first)["summary"] == summary
+
+
 def test_cli_report_writes_markdown_and_html_and_rejects_a_missing_directory(tiny_sweep, tmp_path):
     res = runner.invoke(app, ["report", str(tiny_sweep.out), "--out", str(tmp_path / "r"),
                               "--no-figures"], env={"COLUMNS": "200"})

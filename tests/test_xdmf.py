@@ -156,3 +156,16 @@ def test_a_failed_rewrite_leaves_the_previous_run_xdmf_and_no_temporary(writer, 
     assert [t for t, _ in read_xdmf(w.dir / XDMF_FILE)] == [0.0]
     write_run_xdmf(w.dir, open_run(w.dir).snapshot_index())   # snapshot 1 was kept: listed now
     assert [t for t, _ in read_xdmf(w.dir / XDMF_FILE)] == [0.0, 0.5]
+
+
+def test_overwrite_removes_the_old_runs_xdmf_with_its_other_files(writer):
+    """--overwrite deletes DIR/run.xdmf with run.h5, checkpoint.h5, snapshots/ and vtu/: the
+    new run's first snapshot writes a fresh one, and until then nothing points at deleted files."""
+    from sphcli.solver.driver import prepare_run_dir
+
+    w, n = writer
+    w.add_snapshot(0, 0.0, 0, fields(n, 0))
+    w.flush()
+    assert (w.dir / XDMF_FILE).exists()
+    assert prepare_run_dir(w.dir, "another case", resume=False, overwrite=True) == "new"
+    assert sorted(p.name for p in w.dir.iterdir() if not p.name.startswith(".")) == []

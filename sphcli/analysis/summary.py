@@ -7,10 +7,10 @@ run finishes (sphcli.sweep), and the report reads it (sphcli.report) instead of 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Any
 
+from ..atomic import write_json_atomically
 from ..jsonsafe import clean
 
 SUMMARY_FILE = "summary.json"
@@ -144,10 +144,8 @@ def cached_run_summary(run_dir: str | Path, refresh: bool = False) -> dict:
     path = run_dir / SUMMARY_FILE
     s = run_summary(run_dir)
     if fp is not None and fp == _fingerprint(run_dir):
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-        try:
-            tmp.write_text(json.dumps(dict(fingerprint=fp, summary=s), indent=1))
-            os.replace(tmp, path)
+        try:                # crash-safe; a read-only run directory just keeps no cache
+            write_json_atomically(path, dict(fingerprint=fp, summary=s))
         except OSError:
-            tmp.unlink(missing_ok=True)
+            pass
     return s

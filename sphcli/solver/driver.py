@@ -64,7 +64,7 @@ def prepare_run_dir(run_dir: Path, case_yaml: str, resume: bool, overwrite: bool
     if has_run and overwrite:
         import shutil
 
-        for p in (run_dir / RUN_FILE, run_dir / CHECKPOINT_FILE):
+        for p in (run_dir / RUN_FILE, run_dir / CHECKPOINT_FILE, run_dir / "run.xdmf"):
             p.unlink(missing_ok=True)
         shutil.rmtree(run_dir / "snapshots", ignore_errors=True)
         shutil.rmtree(run_dir / "vtu", ignore_errors=True)
