@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 CASE    ?= cases/standing_wave.yaml
 OUT     ?= runs/demo
 
-.PHONY: install test test-fast smoke demo bench bench-peers pysph paper-small clean
+.PHONY: install test test-fast smoke demo bench bench-peers pysph paper-small paper-matched equilibrium clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -43,6 +43,13 @@ bench-peers: $(STAMP)
 paper-small: $(STAMP)
 	-$(BIN)/sphwave sweep cases/paper_small.yaml --out runs/paper_small --jobs 2
 	$(BIN)/sphwave report runs/paper_small --out docs/results
+
+paper-matched: $(STAMP)
+	-$(BIN)/sphwave sweep cases/paper_matched.yaml --out runs/paper_matched --jobs 2
+	$(BIN)/sphwave report runs/paper_matched --out docs/results/matched
+
+equilibrium: $(STAMP)
+	$(BIN)/python benchmarks/equilibrium.py
 
 clean:
 	rm -rf runs .pytest_cache
