@@ -14,7 +14,9 @@ from typing import List, Optional
 
 import typer
 
-from .cli_common import console, fail, warn
+from .cli_common import fail, stdout_console, warn
+
+console = stdout_console()   # tables never cut in a pipe or a file
 
 FIG_FORMATS = ("png", "pdf", "svg")
 
