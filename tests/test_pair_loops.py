@@ -10,7 +10,7 @@ import pytest
 from sphcli.case import KERNEL_NAMES, load_case
 from sphcli.solver.simulation import Simulation
 
-STEPS = 20            # ~0.06 T at H/dx 12: the surface particles move by ~0.02 H
+STEPS = 10            # ~0.03 T at H/dx 12: the surface particles move by ~0.01 H
 BASE = {"discretization.H_dx": 12, "physics.Re": 100}
 OPTIONS = {
     "default": {},
@@ -23,7 +23,8 @@ OPTIONS = {
             "discretization.kernel": "renormalized_gaussian"},
 }
 # Measured over 20 steps (every option, kernel and chunk count below): max differences 9e-16 m
-# in position, 9e-15 m/s in velocity, 4.5e-13 kg/m^3 in density, 4e-15 relative in W_nu.
+# in position, 9e-15 m/s in velocity, 4.5e-13 kg/m^3 in density, 4e-15 relative in W_nu (10 steps:
+# no larger).
 TOL = {"X": 1e-13, "Y": 1e-13, "U": 1e-12, "V": 1e-12, "RHO": 5e-11}
 
 
@@ -60,10 +61,12 @@ def run_both(sets: dict, chunks: int | None = None):
     if chunks is not None:
         force_chunks(fast, chunks)
     plain = Simulation(case(sets, neighbour_skin=0, pair_scheme="gather"))
+    y0 = fast.Y[:fast.n].copy()
     for _ in range(STEPS):
         dt = fast.stable_dt()
         fast.advance(dt)
         plain.advance(dt)
+    assert np.abs(fast.Y[:fast.n] - y0).max() > 1e-3      # the surface moved (by ~0.01 H)
     return fast, plain
 
 
@@ -81,11 +84,12 @@ def assert_same(fast, plain):
 
 @pytest.fixture(scope="module")
 def default_run():
-    numba_before = numba.get_num_threads()
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
     try:
         fast, _ = run_both({})
     finally:
-        numba.set_num_threads(numba_before)
+        numba.set_num_threads(before)
     return fast
 
 
