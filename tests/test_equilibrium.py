@@ -43,13 +43,8 @@ def test_still_tank_starts_in_equilibrium_and_the_wall_adds_no_imbalance(kernel,
     r = hydrostatic_residual(case)
     limit = 1.1e-3 if dx_h == 0.5 else 2e-3      # RGK at 0.5: its lattice moment is 1.06e-3
     assert r["bulk"] < limit
-    sim = Simulation(still_case(case))
-    sim.evaluate()
-    y, ay = sim.Y[:sim.n], sim.dv / sim.c.g
-    mid = np.abs(y + 0.5 * case.physics.H) < 0.5 * case.dx
-    bottom = y < y.min() + 0.5 * case.dx
-    assert abs(ay[bottom].mean() - ay[mid].mean()) < 1e-4      # the wall adds nothing
-    assert ay[mid].mean() == pytest.approx(lattice_moment(kernel, dx_h) - 1.0, abs=2e-5)
+    assert abs(r["bottom_row"] - r["mid_depth"]) < 1e-4      # the wall adds nothing
+    assert r["mid_depth"] == pytest.approx(lattice_moment(kernel, dx_h) - 1.0, abs=2e-5)
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

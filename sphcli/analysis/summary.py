@@ -10,6 +10,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..atomic import write_json_atomically
 from ..jsonsafe import clean
 
@@ -64,8 +66,6 @@ def run_summary(run_dir: str | Path) -> dict:
             out[k] = e["budget"].get(k)
         out["period_drift"] = e.get("period_drift")
         out["per_period"] = [q.get("ek_maxima_over_exact") for q in e.get("per_period", [])]
-        import numpy as np
-
         qm = np.asarray(run.energy.get("q_min", []), dtype=float)
         cl = np.asarray(run.energy.get("clustering", []), dtype=float)
         if qm.size and np.isfinite(qm).any():
@@ -97,8 +97,6 @@ def run_summary(run_dir: str | Path) -> dict:
                 out["notes"].append("clustering over all particles (none lie 2h from walls and surface)")
             out["clustering"] = rdf["clustering"]
             out["inner_share"] = rdf["inner_share"]
-            import numpy as np
-
             ring = (rdf["q"] > 0.75 * d.dx_h) & (rdf["q"] < 1.25 * d.dx_h)   # first lattice ring
             out["rdf_peak"] = float(np.nanmax(rdf["rho_r"][ring])) if ring.any() else None
         except Exception as exc:

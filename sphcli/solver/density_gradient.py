@@ -11,7 +11,7 @@ import numba as nb
 
 from .eos import sound_speed_squared
 from .ghosts import BOTTOM, CORNER_LEFT, CORNER_RIGHT, LEFT, RIGHT
-from .rhs import RHO, SUPPORT_Q2, VOL, X, Y
+from .rhs import RHO, SUPPORT_Q2, VOL, X, Y, chunk_row
 from ..kernels import grad_factor
 
 
@@ -76,26 +76,28 @@ def symmetric_density_gradient(F, n, nbr_start, nbr, kid, h, sigma_h4, bounds, o
                 if r2 >= r2_support:
                     continue
                 f = sigma_h4 * grad_factor(kid, (r2 ** 0.5) * inv_h)
-                dr = RHOa[j] - RHOa[i]
+                fdr = (RHOa[j] - RHOa[i]) * f
+                # the pair's terms, the same seen from i (times V_j) and from j (times V_i)
+                t0, t1, t2, t3, t4 = -f * rx * rx, -f * rx * ry, -f * ry * ry, fdr * rx, fdr * ry
                 vj = VOLa[j]
-                buf[ii, 0] -= f * rx * rx * vj
-                buf[ii, 1] -= f * rx * ry * vj
-                buf[ii, 2] -= f * ry * ry * vj
-                buf[ii, 3] += dr * f * rx * vj
-                buf[ii, 4] += dr * f * ry * vj
-                if j < n:                     # the same pair seen from j (symmetric in i, j)
+                buf[ii, 0] += t0 * vj
+                buf[ii, 1] += t1 * vj
+                buf[ii, 2] += t2 * vj
+                buf[ii, 3] += t3 * vj
+                buf[ii, 4] += t4 * vj
+                if j < n:
                     jj = o + j - lo
                     vi = VOLa[i]
-                    buf[jj, 0] -= f * rx * rx * vi
-                    buf[jj, 1] -= f * rx * ry * vi
-                    buf[jj, 2] -= f * ry * ry * vi
-                    buf[jj, 3] += dr * f * rx * vi
-                    buf[jj, 4] += dr * f * ry * vi
+                    buf[jj, 0] += t0 * vi
+                    buf[jj, 1] += t1 * vi
+                    buf[jj, 2] += t2 * vi
+                    buf[jj, 3] += t3 * vi
+                    buf[jj, 4] += t4 * vi
     for i in nb.prange(n):
         s0 = s1 = s2 = s3 = s4 = 0.0
         for c in range(nchunk):
-            k = offsets[c] + i - bounds[c]
-            if i >= bounds[c] and k < offsets[c + 1]:
+            k = chunk_row(bounds, offsets, c, i)
+            if k >= 0:
                 s0 += buf[k, 0]
                 s1 += buf[k, 1]
                 s2 += buf[k, 2]

@@ -78,15 +78,6 @@ def update_pressure_and_volume(n, RHO, P, VOL, m, rho0, c0, eos, gamma):
 
 
 @nb.njit(cache=True)
-def density_of_pressure(p, rho0, c0, eos, gamma):
-    """`density` over an array of pressures."""
-    out = np.empty(p.size)
-    for i in range(p.size):
-        out[i] = density(p[i], rho0, c0, eos, gamma)
-    return out
-
-
-@nb.njit(cache=True)
 def pressure_of_density(rho, rho0, c0, eos, gamma):
     """`pressure` over an array of densities."""
     out = np.empty(rho.size)

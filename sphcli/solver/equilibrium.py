@@ -17,7 +17,8 @@ def hydrostatic_residual(case) -> dict:
     """Vertical acceleration (pressure + gravity) of a still tank at t = 0, in units of g.
 
     Returns max |a_y|/g below the top 2h ("bulk", the wall included) and in the top 2h
-    ("surface", where the kernel support is truncated), and the bottom row's mean a_y/g.
+    ("surface", where the kernel support is truncated), and the mean a_y/g of the bottom row
+    and of the row at mid-depth (their difference is what the wall adds).
     """
     sim = Simulation(still_case(case))
     sim.evaluate()
@@ -26,8 +27,9 @@ def hydrostatic_residual(case) -> dict:
     ay = sim.dv / c.g
     top = y > -2.0 * c.h
     bottom = y < y.min() + 0.5 * c.dx
+    mid = np.abs(y + 0.5 * c.H) < 0.5 * c.dx
     return dict(bulk=float(np.abs(ay[~top]).max()), surface=float(np.abs(ay[top]).max()),
-                bottom_row=float(ay[bottom].mean()))
+                bottom_row=float(ay[bottom].mean()), mid_depth=float(ay[mid].mean()))
 
 
 def wall_force(case, shifts=(0.1, 0.2, 0.4)) -> dict[float, float]:
@@ -47,8 +49,7 @@ def wall_force(case, shifts=(0.1, 0.2, 0.4)) -> dict[float, float]:
     f0 = force()
     out = {}
     for s in shifts:
-        sim.Y[:n] = y0 - s * c.dx * bottom
-        sim._rebuild()
+        sim.Y[:n] = y0 - s * c.dx * bottom     # evaluate() rebuilds the lists if need be
         out[s] = force() - f0
     sim.Y[:n] = y0
     return out

@@ -223,6 +223,16 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     return pairs
 
 
+@nb.njit(cache=True, inline="always")
+def chunk_row(bounds, offsets, c, i):
+    """Row of buf where chunk c keeps particle i's partial sums, or -1 if its pairs do not
+    reach i (chunk c's slice covers the particles from bounds[c] on)."""
+    k = offsets[c] + i - bounds[c]
+    if i >= bounds[c] and k < offsets[c + 1]:
+        return k
+    return -1
+
+
 @nb.njit(cache=True, parallel=True)
 def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv):
     """Sum the chunks' slices per particle and form the derivatives; return the power of the
@@ -235,8 +245,8 @@ def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
     for i in nb.prange(n):
         s0 = s1 = s2 = s3 = 0.0
         for c in range(nchunk):
-            k = offsets[c] + i - bounds[c]
-            if i >= bounds[c] and k < offsets[c + 1]:
+            k = chunk_row(bounds, offsets, c, i)
+            if k >= 0:
                 s0 += buf[k, 0]
                 s1 += buf[k, 1]
                 s2 += buf[k, 2]

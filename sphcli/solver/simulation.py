@@ -215,17 +215,17 @@ class Simulation:
             self.evaluate()
             powers.append(self._powers())
         rk4_final(n, self.F, self.du, self.dv, self.drho, self.base, self.acc, dt)
-        w = dt / 6.0 * (powers[0] + 2.0 * powers[1] + 2.0 * powers[2] + powers[3])
-        self.w_visc += float(w[0])
-        self.w_wall += float(w[1])
-        self.w_diff += float(w[2])
+        w = [dt / 6.0 * (p0 + 2.0 * p1 + 2.0 * p2 + p3) for p0, p1, p2, p3 in zip(*powers)]
+        self.w_visc += w[0]
+        self.w_wall += w[1]
+        self.w_diff += w[2]
         self.t_prev = self.t
         self.t += dt
         self.step += 1
         self._k1_valid = False
 
-    def _powers(self) -> np.ndarray:
-        return np.array((self.power, self.power_wall, self.power_diff))
+    def _powers(self) -> tuple[float, float, float]:
+        return self.power, self.power_wall, self.power_diff
 
     def check_health(self):
         c = self.c
