@@ -93,7 +93,11 @@ def ek_maxima(t, ek, period: float):
 
 def fit_ek_maxima(t, ek, period: float) -> DecayFit:
     """beta = -slope of the least-squares line through ln E_k at its maxima (method.md §9.3 method 1)."""
-    times, values = ek_maxima(t, ek, period)
+    return fit_maxima(*ek_maxima(t, ek, period))
+
+
+def fit_maxima(times, values) -> DecayFit:
+    """Method 1 on given E_k maxima (the whole run's, or one period's)."""
     if times.size < 2:
         return DecayFit("ek_maxima", float("nan"), float("nan"), float("nan"), int(times.size),
                         times.tolist(), values.tolist(),
@@ -184,9 +188,7 @@ def per_period_fits(t, ek, em, period: float, omega: float) -> list[dict]:
     for p in range(1, int(math.floor(t[-1] / period + 1e-9)) + 1):
         lo, hi = (p - 1) * period, p * period
         sel = (times >= lo - 0.25 * period) & (times <= hi + 0.25 * period)
-        b1 = float("nan")
-        if sel.sum() >= 2:
-            b1 = float(-np.polyfit(times[sel], np.log(values[sel]), 1)[0])
+        b1 = fit_maxima(times[sel], values[sel]).beta      # NaN with fewer than two maxima
         b2 = fit_em_ripple(t, em, omega, lo, hi).beta
         out.append(dict(period=p, ek_maxima=b1, em_ripple=float(b2)))
     return out
