@@ -81,6 +81,17 @@ class DensityDiffusion(_Model):
     delta: float = _finite(0.1, ge=0, le=1)
 
 
+class Shifting(_Model):
+    """Particle shifting after every step (docs/method.md §5.4): `sun2017`, the delta+-SPH
+    shifting of Sun et al. (2017) with its free-surface treatment, or `none`."""
+
+    form: Literal["none", "sun2017"] = "none"
+    R: float = _finite(0.2, ge=0, le=10)            # weight 1 + R (W_ij / W(dx))^n
+    n: int = Field(4, ge=1, le=16)
+    max_shift: float = _finite(0.1, gt=0, le=0.5)   # largest shift per step, in dx
+    correct: bool = True                            # u, v, rho corrected to first order
+
+
 class Discretization(_Model):
     """Kernel, lattice resolution and SPH terms."""
 
@@ -88,10 +99,12 @@ class Discretization(_Model):
     H_dx: int = Field(50, ge=8, le=2000)
     dx_h: float = _finite(0.5, gt=0, le=1)
     viscous_term: Literal["monaghan", "morris"] = "monaghan"
+    viscous_eta2: float = _finite(0.01, gt=0, le=1)   # eta^2 / h^2 of the viscous term (§5.1)
     # delta = 0: off. A plain number is the Molteni-Colagrossi form with that delta (the key's
     # meaning before it became a section)
     density_diffusion: DensityDiffusion = DensityDiffusion(delta=0.0)
     ghost_hydrostatic: bool = True
+    shifting: Shifting = Field(default_factory=Shifting)
 
     @field_validator("density_diffusion", mode="before")
     @classmethod
@@ -350,7 +363,9 @@ def _from_validation_error(exc: ValidationError) -> CaseError:
 
 
 def set_key(d: dict, dotted_key: str, value: Any) -> None:
-    """Set d[section][key] = value in place for a dotted key such as 'physics.Re'; unknown keys raise CaseError."""
+    """Set d[section][key] = value in place for a dotted key such as 'physics.Re', or
+    d[section][key][sub] for a key of a sub-section ('discretization.shifting.form'); unknown
+    keys raise CaseError."""
     parts = dotted_key.split(".") if isinstance(dotted_key, str) else [dotted_key]
     top = parts[0]
     if top not in TOP_KEYS:
@@ -358,8 +373,9 @@ def set_key(d: dict, dotted_key: str, value: Any) -> None:
     if len(parts) == 1:
         d[top] = value
         return
-    if top not in SECTIONS or len(parts) > 2:
-        raise CaseError(f"{_path(parts)}: unknown key; keys are 'name' or 'section.key' (e.g. physics.Re)")
+    if top not in SECTIONS or len(parts) > 3:
+        raise CaseError(f"{_path(parts)}: unknown key; keys are 'name', 'section.key' (e.g. "
+                        "physics.Re) or 'section.key.sub' (e.g. discretization.shifting.form)")
     if parts[1] not in SECTIONS[top].model_fields:
         raise _unknown_key(top, parts[1])
     section = d.get(top)
@@ -367,7 +383,24 @@ def set_key(d: dict, dotted_key: str, value: Any) -> None:
         section = d[top] = {}
     elif not isinstance(section, dict):
         raise CaseError(f"{top}: {_show(section)} is not allowed; must be a mapping")
-    section[parts[1]] = value
+    if len(parts) == 2:
+        section[parts[1]] = value
+        return
+    sub_model = SECTIONS[top].model_fields[parts[1]].annotation
+    if not (isinstance(sub_model, type) and issubclass(sub_model, BaseModel)):
+        raise CaseError(f"{_path(parts)}: unknown key; {top}.{parts[1]} has no sub-keys")
+    if parts[2] not in sub_model.model_fields:
+        valid = list(sub_model.model_fields)
+        match = difflib.get_close_matches(str(parts[2]), valid, n=1)
+        hint = f"did you mean '{match[0]}'?" if match else "allowed keys: " + ", ".join(valid)
+        raise CaseError(f"{_path(parts)}: unknown key; {hint}")
+    sub = section.get(parts[1])
+    if sub is None:
+        sub = section[parts[1]] = {}
+    elif not isinstance(sub, dict):
+        raise CaseError(f"{top}.{parts[1]}: {_show(sub)} is set as a value; write it as a "
+                        f"mapping to set {parts[2]} on its own")
+    sub[parts[2]] = value
 
 
 def _parse_override(text: Any) -> tuple[str, Any]:

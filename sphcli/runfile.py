@@ -4,7 +4,7 @@ Layout of a run directory DIR:
 
     DIR/run.h5                 root attrs: case (YAML), sphwave_version, created, status
                                /energy/{t, step, Ek, Ep, Ec, Em, Pnu, Wnu, Pwall, Wwall,
-                                        Pdiff, Wdiff, q_min, clustering}   1-D float64
+                                        Pdiff, Wdiff, Wshift, q_min, clustering}   1-D float64
                                /snapshots/NNNNNN -> external link to snapshots/NNNNNN.h5
                                /checkpoint       -> external link to checkpoint.h5
                                /analysis/...     written by `sphwave analyze`
@@ -27,8 +27,8 @@ from . import __version__
 from .atomic import replace_through_temporary
 
 ENERGY_KEYS = ("t", "step", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu", "Pwall", "Wwall", "Pdiff",
-               "Wdiff", "q_min", "clustering")
-WORK_KEYS = ("w_visc", "w_wall", "w_diff")   # integrated works carried by a checkpoint
+               "Wdiff", "Wshift", "q_min", "clustering")
+WORK_KEYS = ("w_visc", "w_wall", "w_diff", "w_shift")   # integrated works carried by a checkpoint
 SNAPSHOT_KEYS = ("x", "y", "u", "v", "rho", "p", "m")
 RUN_FILE = "run.h5"
 CHECKPOINT_FILE = "checkpoint.h5"

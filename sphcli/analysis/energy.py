@@ -148,29 +148,31 @@ def _work(energy: dict, key: str, like: np.ndarray) -> np.ndarray:
 
 
 def energy_budget(energy: dict) -> dict:
-    """Split E_m(t) - E_m(0) into the works of the viscous term, the walls and the density
-    diffusion, and the time-integration rest (docs/method.md §9.2).
+    """Split E_m(t) - E_m(0) into the works of the viscous term, the walls, the density
+    diffusion and the particle shifting, and the time-integration rest (docs/method.md §9.2).
 
-    Returns time series (t, dEm, Wnu, Wwall, Wdiff, rest, nonviscous = dEm - Wnu) and the final
+    Returns time series (t, dEm, Wnu, Wwall, Wdiff, Wshift, rest, nonviscous = dEm - Wnu) and the final
     values as fractions of E_m(0); `numerical_*` is everything but the viscous work.
     """
     t = np.asarray(energy["t"], dtype=float)
     em = np.asarray(energy["Em"], dtype=float)
     if em.size == 0:
         raise ValueError("empty energy series")
-    w, ww, wd = (_work(energy, k, em) for k in ("Wnu", "Wwall", "Wdiff"))
+    w, ww, wd, wsh = (_work(energy, k, em) for k in ("Wnu", "Wwall", "Wdiff", "Wshift"))
     em0 = float(em[0])
     dem = em - em0
     nonviscous = dem - w
-    rest = nonviscous - ww - wd
+    rest = nonviscous - ww - wd - wsh
     scale = em0 if em0 != 0 else float("nan")
     # largest excursion of the non-viscous part over the run (it need not be monotonic)
     k = int(np.argmax(np.abs(nonviscous))) if nonviscous.size else 0
     kr = int(np.argmax(np.abs(rest))) if rest.size else 0
     return dict(
-        t=t, dEm=dem, Wnu=w, Wwall=ww, Wdiff=wd, rest=rest, nonviscous=nonviscous, Em0=em0,
+        t=t, dEm=dem, Wnu=w, Wwall=ww, Wdiff=wd, Wshift=wsh, rest=rest, nonviscous=nonviscous,
+        Em0=em0,
         dEm_frac=float(dem[-1] / scale), Wnu_frac=float(w[-1] / scale),
         Wwall_frac=float(ww[-1] / scale), Wdiff_frac=float(wd[-1] / scale),
+        Wshift_frac=float(wsh[-1] / scale),
         numerical_frac=float(nonviscous[-1] / scale),
         numerical_max_frac=float(nonviscous[k] / scale),
         time_integration_frac=float(rest[-1] / scale),

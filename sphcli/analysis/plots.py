@@ -137,10 +137,13 @@ def plot_energy_budget(runs, budgets, path) -> Path:
         if np.any(b["Wdiff"] != 0):
             a2.plot(b["t"] * ts, 100.0 * b["Wdiff"] / em0, "-.", lw=1.0, color=col,
                     label=lab + r": $W_{diff}$")
+        if np.any(b["Wshift"] != 0):
+            a2.plot(b["t"] * ts, 100.0 * b["Wshift"] / em0, (0, (5, 1, 1, 1)), lw=1.0, color=col,
+                    label=lab + r": $W_{shift}$")
         a2.plot(b["t"] * ts, 100.0 * b["rest"] / em0, ":", lw=1.2, color=col,
                 label=lab + ": time integration")
     a1.set_ylabel(r"energy change $/\,E_m(0)$")
-    a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + W_{wall} + W_{diff} +$ time integration")
+    a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + W_{wall} + W_{diff} + W_{shift} +$ time integration")
     a1.legend(framealpha=0.9)
     a2.axhline(0.0, color="k", lw=0.6)
     a2.set_ylabel(r"non-viscous part $/\,E_m(0)$ [%]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from ..kernels import kernel_info
+from ..kernels import kernel_info, w_q
 
 EOS_LINEAR, EOS_TAIT = 0, 1
 VISC_MONAGHAN, VISC_MORRIS = 0, 1
@@ -25,10 +25,17 @@ class SolverConstants(NamedTuple):
     eos: int            # EOS_LINEAR | EOS_TAIT
     gamma: float        # Tait exponent
     viscous_term: int   # VISC_MONAGHAN | VISC_MORRIS
+    eta2: float         # viscous-term regularisation eta^2 (absolute; docs/method.md §5.1)
     delta: float        # delta-SPH coefficient (0: none)
     diffusion: int      # DIFF_MOLTENI | DIFF_ANTUONO (docs/method.md §5.2)
     ghost_hydrostatic: bool
     skin: float         # Verlet skin (absolute length)
+    shifting: bool      # delta+-SPH particle shifting after each step (docs/method.md §5.4)
+    shift_R: float      # R and n of the shifting weight 1 + R (W_ij / W(dx))^n
+    shift_n: int
+    shift_w_dx: float   # the kernel's shape w(q) at q = dx/h
+    shift_max: float    # largest shift per step, in dx
+    shift_correct: bool # first-order correction of u, v, rho after the move
 
 
 def constants_from_case(case) -> SolverConstants:
@@ -45,6 +52,10 @@ def constants_from_case(case) -> SolverConstants:
         diffusion=DIFF_ANTUONO if case.diffusion_form == "antuono" else DIFF_MOLTENI,
         ghost_hydrostatic=bool(d.ghost_hydrostatic),
         skin=float(case.solver.neighbour_skin) * h,
+        eta2=float(d.viscous_eta2) * h * h,
+        shifting=d.shifting.form != "none", shift_R=float(d.shifting.R), shift_n=int(d.shifting.n),
+        shift_w_dx=float(w_q(info.kid, d.dx_h)), shift_max=float(d.shifting.max_shift),
+        shift_correct=bool(d.shifting.correct),
     )
 
 

@@ -3,7 +3,7 @@
     continuity  drho_i/dt = -rho_i sum_j (u_j - u_i) . grad_i W_ij V_j
     momentum    du_i/dt   = -(1/rho_i) sum_j (p_i + p_j) grad_i W_ij V_j + g
                             + K nu (rho0/rho_i) sum_j pi_ij grad_i W_ij V_j      (Monaghan, K = 8)
-                pi_ij     = (u_ij . r_ij) / (|r_ij|^2 + eta^2),  eta^2 = 0.01 h^2
+                pi_ij     = (u_ij . r_ij) / (|r_ij|^2 + eta^2),  eta^2 = 0.01 h^2 by default
 Sums run over fluid and ghost neighbours (INSEAN forms, PySPH MomentumEquationDeltaSPH /
 LaminarViscosityDeltaSPH).
 
@@ -49,8 +49,8 @@ def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hy
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
-               diffusion, GR, drho, du, dv, power):
+def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, eta2,
+               delta, diffusion, GR, drho, du, dv, power):
     """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu, P_wall,
     P_diff), the powers of the energy budget (docs/method.md §9.2); power is a (3, n) work array."""
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
@@ -62,7 +62,6 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
     VOLa = F[VOL]
     Ma = F[M]
     r2_support = SUPPORT_Q2 * h * h
-    eta2 = 0.01 * h * h
     inv_h = 1.0 / h
     kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = 0
@@ -122,8 +121,8 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term, delta,
-                           diffusion, GR, bounds, offsets, buf, power_chunk):
+def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term, eta2,
+                           delta, diffusion, GR, bounds, offsets, buf, power_chunk):
     """Each pair of the half list once, applied to both particles (Newton's third law form of
     the sums in `gather_rhs`). Chunk c owns buf[offsets[c]:offsets[c + 1]], which holds the
     particles [bounds[c], bounds[c] + its length) that its pairs touch, one row per particle.
@@ -150,7 +149,6 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     RHOa = F[RHO]
     VOLa = F[VOL]
     r2_support = SUPPORT_Q2 * h * h
-    eta2 = 0.01 * h * h
     inv_h = 1.0 / h
     pairs = 0
     for c in nb.prange(bounds.size - 1):
@@ -262,12 +260,12 @@ def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
 
 
 @nb.njit(cache=True)
-def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, delta,
-                  diffusion, GR, drho, du, dv, bounds, offsets, buf, power_chunk):
+def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, eta2,
+                  delta, diffusion, GR, drho, du, dv, bounds, offsets, buf, power_chunk):
     """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
     directed interactions, counted as in `gather_rhs`, P_nu, P_wall, P_diff)."""
     kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term,
-                                   delta, diffusion, GR, bounds, offsets, buf, power_chunk)
+                                   eta2, delta, diffusion, GR, bounds, offsets, buf, power_chunk)
     p_diff = _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
     return pairs, power_chunk[:, 0].sum(), power_chunk[:, 1].sum(), p_diff

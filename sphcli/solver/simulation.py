@@ -19,6 +19,8 @@ from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
+from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
+                       symmetric_shift_sums)
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, prepare_stage, symmetric_rhs
@@ -51,6 +53,13 @@ class Simulation:
         # renormalised density gradients, only for the Antuono diffusion (docs/method.md §5.2)
         self.antuono = self.c.delta > 0.0 and self.c.diffusion == DIFF_ANTUONO
         self.GR = np.zeros((2, cap if self.antuono else 0))
+        if self.c.shifting:     # particle shifting (docs/method.md §5.4): pair sums, regions
+            speed = np.hypot(init["u"], init["v"])
+            self.u_ref = float(speed.max()) if speed.size else 0.0
+            self.shift_sums = np.zeros((SHIFT_COLUMNS, n))
+            self.shift_region = np.zeros(n, np.int64)
+            self.shift_size = np.zeros(n)
+            self.shift_buf = np.zeros((0, SHIFT_COLUMNS))
         self.parent = np.zeros(cap - n, np.int64)
         self.kind = np.zeros(cap - n, np.int64)
         self.n_ghost = 0
@@ -81,7 +90,7 @@ class Simulation:
             self.y_init = init["y"].copy()
             del init             # before the first list build: it sets the peak memory
             self.t, self.step = 0.0, 0
-            self.w_visc = self.w_wall = self.w_diff = 0.0
+            self.w_visc = self.w_wall = self.w_diff = self.w_shift = 0.0
             self._rebuild()
         else:
             del init
@@ -159,18 +168,24 @@ class Simulation:
                       c.c0, c.eos, c.gamma, c.ghost_hydrostatic)
 
     # -- right-hand side --------------------------------------------------------------------
-    def evaluate(self):
-        """Derivatives at the current state (fills du, dv, drho; sets self.pairs and the powers
-        self.power (viscous), self.power_wall, self.power_diff)."""
+    def _refresh(self):
+        """Ghosts (and, when some particle moved more than skin/2, the lists) for the current
+        positions."""
         c, n, F = self.c, self.n, self.F
         if c.skin <= 0.0 or 2.0 * diag.max_displacement(n, F[X], F[Y], self.xb, self.yb) > c.skin:
             self._rebuild()
         else:
             self._prepare_stage()
+
+    def evaluate(self):
+        """Derivatives at the current state (fills du, dv, drho; sets self.pairs and the powers
+        self.power (viscous), self.power_wall, self.power_diff)."""
+        self._refresh()
+        c, n, F = self.c, self.n, self.F
         if self.antuono:
             self._density_gradients()
         args = (F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
-                c.viscous_term, c.delta, c.diffusion, self.GR, self.drho, self.du, self.dv)
+                c.viscous_term, c.eta2, c.delta, c.diffusion, self.GR, self.drho, self.du, self.dv)
         if self.symmetric:
             out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk)
         else:
@@ -219,10 +234,41 @@ class Simulation:
         self.w_visc += w[0]
         self.w_wall += w[1]
         self.w_diff += w[2]
+        if self.c.shifting:
+            self._shift(dt)
         self.t_prev = self.t
         self.t += dt
         self.step += 1
         self._k1_valid = False
+
+    def _shift(self, dt: float):
+        """Particle shifting after the step (docs/method.md §5.4); the change of E_m it makes is
+        added to W_shift, its line of the energy budget."""
+        c, n = self.c, self.n
+        self._refresh()
+        em_before = self._mechanical_energy()
+        F = self.F
+        if self.symmetric:
+            rows = int(self.offsets[-1])
+            if rows > self.shift_buf.shape[0]:
+                self.shift_buf = None
+                self.shift_buf = np.zeros((int(1.05 * rows) + 64, SHIFT_COLUMNS))
+            symmetric_shift_sums(F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4,
+                                 c.shift_w_dx, c.shift_R, c.shift_n, self.bounds, self.offsets,
+                                 self.shift_buf, self.shift_sums)
+        else:
+            gather_shift_sums(F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.shift_w_dx,
+                              c.shift_R, c.shift_n, self.shift_sums)
+        surface_regions(F, n, self.nbr_start, self.nbr, c.h, self.shift_sums, self.shift_region)
+        apply_shift(F, n, self.shift_sums, self.shift_region, 4.0 * c.h * self.u_ref * dt, c.dx,
+                    c.shift_max, c.shift_correct, self.shift_size)
+        self.w_shift += self._mechanical_energy() - em_before
+
+    def _mechanical_energy(self) -> float:
+        c, n = self.c, self.n
+        ek, ep, ec = diag.energies(n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
+                                   self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
+        return ek + ep + ec
 
     def _powers(self) -> tuple[float, float, float]:
         return self.power, self.power_wall, self.power_diff
@@ -261,7 +307,7 @@ class Simulation:
         q_min, clustering = self.arrangement()
         return dict(t=self.t, Ek=ek, Ep=ep, Ec=ec, Pnu=self.power, Wnu=self.w_visc,
                     Pwall=self.power_wall, Wwall=self.w_wall, Pdiff=self.power_diff,
-                    Wdiff=self.w_diff, q_min=q_min, clustering=clustering)
+                    Wdiff=self.w_diff, Wshift=self.w_shift, q_min=q_min, clustering=clustering)
 
     def fluid(self, copy: bool = True) -> dict[str, np.ndarray]:
         """The fluid particle fields x, y, u, v, rho, p, m: copies, or (copy=False) views that
@@ -284,7 +330,7 @@ class Simulation:
         if copy:
             arrays = {k: v.copy() for k, v in arrays.items()}
         return dict(arrays=arrays, t=self.t, step=self.step, w_visc=self.w_visc,
-                    w_wall=self.w_wall, w_diff=self.w_diff)
+                    w_wall=self.w_wall, w_diff=self.w_diff, w_shift=self.w_shift)
 
     def _restore(self, state: dict):
         a, n = state["arrays"], self.n
@@ -301,3 +347,4 @@ class Simulation:
         self.t, self.step, self.w_visc = float(state["t"]), int(state["step"]), float(state["w_visc"])
         self.w_wall = float(state.get("w_wall", 0.0))
         self.w_diff = float(state.get("w_diff", 0.0))
+        self.w_shift = float(state.get("w_shift", 0.0))
