@@ -226,7 +226,9 @@ def _preflight_warnings(case) -> list[str]:
     wall = wall_warning(case)
     if wall:
         out.append(wall)
-    return out
+    from .advice import scheme_warnings
+
+    return out + scheme_warnings(case)
 
 
 def _register_subcommands():

@@ -102,6 +102,25 @@ def test_viscous_term_of_a_shear_wave_is_nu_times_its_laplacian(kernel, dx_h, fo
     assert np.abs(sim.dv[inner] + c.g).max() < 1e-9 * scale
 
 
+
+# eta^2 = 1e-4 h^2 instead of 0.01 h^2 (discretization.viscous_eta2): the Monaghan ratio above
+# rises by (measured) 0.011 (WC2) / 0.013 (RGK) at dx/h 0.5 and 0.015 / 0.019 at 0.222, to
+# 0.957 / 0.937 and 0.988 / 0.989: the regularisation's cut of the nearest neighbours' weight.
+@pytest.mark.parametrize("dx_h", DX_H)
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_a_smaller_eta2_brings_the_monaghan_term_closer_to_the_laplacian(kernel, dx_h):
+    ratios = []
+    for eta2 in (0.01, 1e-4):
+        sim = make_sim(kernel, dx_h, discretization__viscous_eta2=eta2)
+        c, n = sim.c, sim.n
+        k, amp = math.pi / c.H, 0.5
+        shape = np.cos(k * (sim.F[Y, :n] + c.H))
+        set_fields(sim, u=amp * shape)
+        sim.evaluate()
+        ratios.append(eigen_ratio(sim.du, -c.nu * k * k * amp * shape, interior(sim))[0])
+    assert 0.006 < ratios[1] - ratios[0] < 0.03, ratios
+    assert ratios[1] < 1.0
+
 @pytest.mark.parametrize("form", ["monaghan", "morris"])
 @pytest.mark.parametrize("dx_h", DX_H)
 @pytest.mark.parametrize("kernel", KERNELS)

@@ -147,3 +147,29 @@ def test_sub_section_keys_are_checked(tmp_path, key, expect):
 def test_a_sub_section_key_sets_one_value():
     case = make_case("discretization.shifting.R=0.5", shifting="{form: sun2017, n: 2}")
     assert (case.discretization.shifting.R, case.discretization.shifting.n) == (0.5, 2)
+
+
+@pytest.mark.parametrize("sets, expect", [
+    (["discretization.dx_h=0.25", "discretization.shifting={form: sun2017}"],
+     "particle shifting at dx/h 0.25 is untested"),
+    (["discretization.density_diffusion=0.1"], "form molteni diffuses the hydrostatic"),
+    (["discretization.density_diffusion={form: antuono, delta: 0.5}"], "delta 0.5 is outside"),
+    (["discretization.viscous_eta2=1e-6"], "viscous_eta2 1e-06 is below"),
+])
+def test_untested_scheme_settings_warn_in_one_line_before_the_run(tmp_path, sets, expect):
+    args = ["run", "cases/smoke.yaml", "--out", str(tmp_path / "r"), "--quiet",
+            "--set", "time.periods=0.01"]
+    for s in sets:
+        args += ["--set", s]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    lines = [ln for ln in res.output.splitlines() if expect in ln]
+    assert len(lines) == 1 and lines[0].lower().startswith("warning"), res.output
+
+
+def test_the_default_schemes_do_not_warn(tmp_path):
+    res = CliRunner().invoke(app, ["run", "cases/smoke.yaml", "--out", str(tmp_path / "r"),
+                                   "--quiet", "--set", "time.periods=0.01", "--set",
+                                   "discretization.shifting={form: sun2017}", "--set",
+                                   "discretization.density_diffusion={form: antuono, delta: 0.1}"])
+    assert res.exit_code == 0 and "warning" not in res.output.lower(), res.output
