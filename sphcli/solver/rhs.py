@@ -17,6 +17,8 @@ Both return, with the pair count, the powers of the energy budget (docs/method.m
 P_nu = sum_i m_i u_i . a_visc,i, wall P_wall (ghost pairs' pressure and compression work) and
 density diffusion P_diff.
 """
+from typing import NamedTuple
+
 import numba as nb
 
 from ..kernels import grad_factor
@@ -34,10 +36,27 @@ X, Y, U, V, RHO, P, VOL, M = range(8)
 SUPPORT_Q2 = 4.0 * (1.0 - 1e-9)
 
 
-@nb.njit(cache=True, inline="always")
-def _viscous_factor(viscous_term, nu, rho0):
-    """K nu rho0: Monaghan K = 8 (docs/method.md §5.1); Morris et al. 1997 form 2 nu rho0."""
-    return (2.0 if viscous_term == VISC_MORRIS else K_MONAGHAN) * nu * rho0
+class PairConstants(NamedTuple):
+    """The scalars of the pair loops, by name (one typed argument instead of eleven positional
+    ones, where a swap would pass silently); built once per run by `pair_constants`."""
+    kid: int            # kernel id (sphcli.kernels)
+    h: float
+    sigma_h4: float     # grad_i W_ij = sigma_h4 G(q) r_ij
+    c0: float
+    g: float
+    kvisc: float        # K nu rho0 (Monaghan, K = 8) or 2 nu rho0 (Morris); docs/method.md §5.1
+    viscous_term: int   # VISC_MONAGHAN | VISC_MORRIS
+    eta2: float         # viscous regularisation eta^2 (absolute)
+    delta: float        # density diffusion coefficient (0: none), docs/method.md §5.2
+    diffusion: int      # DIFF_MOLTENI | DIFF_ANTUONO
+
+
+def pair_constants(c) -> PairConstants:
+    """From a SolverConstants (sphcli.solver.constants)."""
+    kvisc = (2.0 if c.viscous_term == VISC_MORRIS else K_MONAGHAN) * c.nu * c.rho0
+    return PairConstants(kid=c.kid, h=c.h, sigma_h4=c.sigma_h4, c0=c.c0, g=c.g, kvisc=kvisc,
+                         viscous_term=c.viscous_term, eta2=c.eta2, delta=c.delta,
+                         diffusion=c.diffusion)
 
 
 @nb.njit(cache=True)
@@ -49,10 +68,13 @@ def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hy
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, eta2,
-               delta, diffusion, GR, drho, du, dv, power):
+def gather_rhs(F, n, nbr_start, nbr, pc, GR, drho, du, dv, power):
     """Fill drho, du, dv for the n fluid particles; return (pair count (r < 2h), P_nu, P_wall,
-    P_diff), the powers of the energy budget (docs/method.md §9.2); power is a (3, n) work array."""
+    P_diff), the powers of the energy budget (docs/method.md §9.2); pc: PairConstants; power is
+    a (3, n) work array."""
+    kid, h, sigma_h4, c0, g = pc.kid, pc.h, pc.sigma_h4, pc.c0, pc.g
+    kvisc, viscous_term, eta2 = pc.kvisc, pc.viscous_term, pc.eta2
+    delta, diffusion = pc.delta, pc.diffusion
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
     Ua = F[U]
@@ -63,7 +85,6 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
     Ma = F[M]
     r2_support = SUPPORT_Q2 * h * h
     inv_h = 1.0 / h
-    kvisc = _viscous_factor(viscous_term, nu, rho0)
     pairs = 0
     for i in nb.prange(n):
         xi, yi, ui, vi, pi_, rhoi = Xa[i], Ya[i], Ua[i], Va[i], Pa[i], RHOa[i]
@@ -121,8 +142,7 @@ def gather_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)
-def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term, eta2,
-                           delta, diffusion, GR, bounds, offsets, buf, power_chunk):
+def _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, power_chunk):
     """Each pair of the half list once, applied to both particles (Newton's third law form of
     the sums in `gather_rhs`). Chunk c owns buf[offsets[c]:offsets[c + 1]], which holds the
     particles [bounds[c], bounds[c] + its length) that its pairs touch, one row per particle.
@@ -141,6 +161,9 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscou
     A ghost pair's pressure and compression work, -V_i V_G (p_G u_i + p_i u_G).gradW, is the
     wall's work (fluid pairs' cancel exactly; docs/method.md §9.2): power_chunk[c] = (P_nu, P_wall).
     """
+    kid, h, sigma_h4 = pc.kid, pc.h, pc.sigma_h4
+    kvisc, viscous_term, eta2 = pc.kvisc, pc.viscous_term, pc.eta2
+    delta, diffusion = pc.delta, pc.diffusion
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
     Ya = F[Y]
     Ua = F[U]
@@ -232,9 +255,10 @@ def chunk_row(bounds, offsets, c, i):
 
 
 @nb.njit(cache=True, parallel=True)
-def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv):
+def _finish_symmetric(F, n, pc, bounds, offsets, buf, drho, du, dv):
     """Sum the chunks' slices per particle and form the derivatives; return the power of the
     density diffusion, sum_i m_i p_i/rho_i^2 (drho_i/dt)_diff (docs/method.md §9.2)."""
+    h, c0, g, delta = pc.h, pc.c0, pc.g, pc.delta
     RHOa = F[RHO]
     Pa = F[P]
     VOLa = F[VOL]
@@ -260,12 +284,9 @@ def _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
 
 
 @nb.njit(cache=True)
-def symmetric_rhs(F, n, nbr_start, nbr, kid, h, sigma_h4, rho0, c0, g, nu, viscous_term, eta2,
-                  delta, diffusion, GR, drho, du, dv, bounds, offsets, buf, power_chunk):
+def symmetric_rhs(F, n, nbr_start, nbr, pc, GR, drho, du, dv, bounds, offsets, buf, power_chunk):
     """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
     directed interactions, counted as in `gather_rhs`, P_nu, P_wall, P_diff)."""
-    kvisc = _viscous_factor(viscous_term, nu, rho0)
-    pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, kid, h, sigma_h4, kvisc, viscous_term,
-                                   eta2, delta, diffusion, GR, bounds, offsets, buf, power_chunk)
-    p_diff = _finish_symmetric(F, n, h, c0, g, delta, bounds, offsets, buf, drho, du, dv)
+    pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, power_chunk)
+    p_diff = _finish_symmetric(F, n, pc, bounds, offsets, buf, drho, du, dv)
     return pairs, power_chunk[:, 0].sum(), power_chunk[:, 1].sum(), p_diff

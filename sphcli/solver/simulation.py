@@ -23,7 +23,8 @@ from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums,
                        symmetric_shift_sums)
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
-from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, prepare_stage, symmetric_rhs
+from .rhs import (FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, prepare_stage,
+                  symmetric_rhs)
 
 CELLS_PER_RADIUS = 2    # cells of half the search radius: 5x5 of them cover 6.25 r^2, not 9 r^2
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
@@ -41,6 +42,7 @@ class Simulation:
     def __init__(self, case, state: dict | None = None):
         self.case = case
         self.c: SolverConstants = constants_from_case(case)
+        self.pc = pair_constants(self.c)      # the pair loops' scalars, one typed argument
         self.cfl = float(case.time.cfl)
         # "symmetric": each pair once, applied to both particles (fast path, default);
         # "gather": each particle sums over all its neighbours (the straightforward reference)
@@ -181,11 +183,10 @@ class Simulation:
         """Derivatives at the current state (fills du, dv, drho; sets self.pairs and the powers
         self.power (viscous), self.power_wall, self.power_diff)."""
         self._refresh()
-        c, n, F = self.c, self.n, self.F
+        n, F = self.n, self.F
         if self.antuono:
             self._density_gradients()
-        args = (F, n, self.nbr_start, self.nbr, c.kid, c.h, c.sigma_h4, c.rho0, c.c0, c.g, c.nu,
-                c.viscous_term, c.eta2, c.delta, c.diffusion, self.GR, self.drho, self.du, self.dv)
+        args = (F, n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.du, self.dv)
         if self.symmetric:
             out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk)
         else:
