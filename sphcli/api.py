@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .case import CaseError, load_case
 from .lock import RunDirLocked, run_dir_lock
-from .runfile import open_run
+from .rundir.runfile import open_run
 from .solver.driver import RunDirectoryError, RunSummary
 from .solver.simulation import UnstableRun
 

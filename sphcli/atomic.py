@@ -2,8 +2,10 @@
 fsynced and renamed over the old one, then the directory is fsynced. A process killed at any
 moment, or a full disk, leaves the previous complete file (and no temporary).
 
-Used for every file of a run directory (runfile: run.h5, snapshots, checkpoint; xdmf: run.xdmf),
-a sweep's manifest (OUT/sweep.json) and a run's summary.json.
+The one writer of whole files: every file of a run directory (sphcli.rundir.writer: run.h5,
+snapshots, checkpoint; sphcli.xdmf: run.xdmf; sphcli.export: VTU and PVD; summary.json), a
+sweep's manifest (OUT/sweep.json), a sweep worker's error log and the report's documents.
+(Append-only journals and the lock file are not replaced, so they do not go through here.)
 """
 from __future__ import annotations
 
@@ -42,14 +44,17 @@ def replace_through_temporary(path: Path, build) -> None:
     fsync_dir(path.parent)
 
 
+def write_text_atomically(path: str | Path, text: str) -> None:
+    """Write `text` (UTF-8) to `path` crash-safely (replace_through_temporary)."""
+    def build(tmp: Path):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+
+    replace_through_temporary(Path(path), build)
+
+
 def write_json_atomically(path: str | Path, obj: dict) -> None:
     """Write `obj` (made JSON-safe) as JSON to `path` crash-safely (replace_through_temporary)."""
     from .jsonsafe import clean
 
-    text = json.dumps(clean(obj), indent=1) + "\n"
-
-    def build(tmp: Path):
-        with open(tmp, "w") as fh:
-            fh.write(text)
-
-    replace_through_temporary(Path(path), build)
+    write_text_atomically(path, json.dumps(clean(obj), indent=1) + "\n")

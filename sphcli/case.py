@@ -44,7 +44,7 @@ class _Invalid(ValueError):
     """A cross-field check failure raised inside a model validator, carrying its key path."""
 
     def __init__(self, path: str, value: Any, reason: str):
-        super().__init__(f"{path}: {_show(value)} is not allowed; {reason}")
+        super().__init__(f"{path}: {show(value)} is not allowed; {reason}")
         self.path, self.value, self.reason = path, value, reason
 
 
@@ -248,7 +248,7 @@ def _one_line(text: str) -> str:
                    for ch in text)
 
 
-def _show(value: Any, limit: int = 60) -> str:
+def show(value: Any, limit: int = 60) -> str:
     """A short, safe rendering of a user value (YAML spelling for bool/null/inf)."""
     if value is None or isinstance(value, bool):
         return {None: "null", True: "true", False: "false"}[value]
@@ -269,7 +269,7 @@ def _show_key(key: Any) -> str:
     """A key as it appears in a dotted path: bare when simple, repr otherwise."""
     if isinstance(key, str) and key and all(ch.isalnum() or ch in "_-" for ch in key) and key.isascii():
         return key
-    return _show(key, limit=40)
+    return show(key, limit=40)
 
 
 def _path(keys: Iterable[Any]) -> str:
@@ -292,7 +292,7 @@ def _unknown_key(section: Optional[str], key: Any) -> CaseError:
     valid = list(TOP_KEYS if section is None else SECTIONS[section].model_fields)
     path = _path([key] if section is None else [section, key])
     if not isinstance(key, str):
-        return CaseError(f"{path}: key {_show(key)} is not allowed; keys must be strings ({', '.join(valid)})")
+        return CaseError(f"{path}: key {show(key)} is not allowed; keys must be strings ({', '.join(valid)})")
     lower = {v.lower(): v for v in valid}
     match = [lower[key.lower()]] if key.lower() in lower else difflib.get_close_matches(key, valid, n=1)
     if not match and section is None:  # a section key written at top level
@@ -335,7 +335,7 @@ def _from_validation_error(exc: ValidationError) -> CaseError:
         model = SECTIONS.get(loc[0]) if len(loc) == 2 else None
         names = model.model_fields[field].annotation.__args__ if model and field in model.model_fields else ()
         if field in _NOUNS and isinstance(value, str):
-            return CaseError(f"{path}: {_show(value)} is not {_NOUNS[field]}; {format_allowed(names)}")
+            return CaseError(f"{path}: {show(value)} is not {_NOUNS[field]}; {format_allowed(names)}")
         reason = format_allowed(names) if names else err["msg"]
     elif kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
         reason = "must be a number of ordinary size (below 1.8e308)"
@@ -343,7 +343,7 @@ def _from_validation_error(exc: ValidationError) -> CaseError:
         reason = _REASONS[kind] + ", not a boolean"
     else:
         reason = _REASONS.get(kind, err["msg"])
-    return CaseError(f"{path}: {_show(value)} is not allowed; {reason}")
+    return CaseError(f"{path}: {show(value)} is not allowed; {reason}")
 
 
 # ---------------------------------------------------------------- building
@@ -366,22 +366,22 @@ def set_key(d: dict, dotted_key: str, value: Any) -> None:
     if section is None:
         section = d[top] = {}
     elif not isinstance(section, dict):
-        raise CaseError(f"{top}: {_show(section)} is not allowed; must be a mapping")
+        raise CaseError(f"{top}: {show(section)} is not allowed; must be a mapping")
     section[parts[1]] = value
 
 
-def _parse_override(text: Any) -> tuple[str, Any]:
+def parse_override(text: Any) -> tuple[str, Any]:
     """Split 'section.key=value' and parse the value as YAML."""
     if not isinstance(text, str) or "=" not in text:
-        raise CaseError(f"override {_show(text)} is not allowed; write key=value, e.g. physics.Re=1000")
+        raise CaseError(f"override {show(text)} is not allowed; write key=value, e.g. physics.Re=1000")
     key, raw = text.split("=", 1)
     key = key.strip()
     try:
         value = safe_load(raw)
     except DuplicateKeyError as exc:
-        raise CaseError(f"override {_show(text)}: {exc}") from None
+        raise CaseError(f"override {show(text)}: {exc}") from None
     except Exception as exc:
-        raise CaseError(f"override {_show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
+        raise CaseError(f"override {show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
     if isinstance(value, str) and re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+", value.strip()):
         value = float(value)  # YAML 1.1 reads 1e-4 as a string; on the command line it is a number
     return key, value
@@ -392,7 +392,7 @@ def _check_structure(d: Any) -> dict:
     if d is None:
         return {}
     if not isinstance(d, dict):
-        raise CaseError(f"case: {_show(d)} is not allowed; the top level must be a mapping of sections")
+        raise CaseError(f"case: {show(d)} is not allowed; the top level must be a mapping of sections")
     out = {}
     for key, section in d.items():
         if key not in TOP_KEYS:
@@ -401,7 +401,7 @@ def _check_structure(d: Any) -> dict:
             if section is None:
                 continue
             if not isinstance(section, dict):
-                raise CaseError(f"{key}: {_show(section)} is not allowed; must be a mapping")
+                raise CaseError(f"{key}: {show(section)} is not allowed; must be a mapping")
             for inner in section:
                 if inner not in SECTIONS[key].model_fields:
                     raise _unknown_key(key, inner)
@@ -417,7 +417,7 @@ def case_from_dict(d: Any, overrides: Iterable[str] = ()) -> Case:
     try:
         data = _check_structure(d)
         for text in overrides:
-            key, value = _parse_override(text)
+            key, value = parse_override(text)
             set_key(data, key, value)
         data = _check_structure(data)
         return Case.model_validate(data)
@@ -445,7 +445,7 @@ class DuplicateKeyError(yaml.YAMLError):
     def __init__(self, key: Any, first_line: int, second_line: int):
         where = (f"line {first_line}, twice" if first_line == second_line
                  else f"lines {first_line} and {second_line}")
-        super().__init__(f"duplicate key {_show(key, limit=40)} in a mapping ({where})")
+        super().__init__(f"duplicate key {show(key, limit=40)} in a mapping ({where})")
         self.key, self.lines = key, (first_line, second_line)
 
 
@@ -505,7 +505,7 @@ class _NoDocument:
     """Marker: the YAML text holds no document at all (empty, blanks or comments only)."""
 
 
-def _parse_yaml(text: str, where: str, what: Optional[str] = None) -> Any:
+def parse_yaml(text: str, where: str, what: Optional[str] = None) -> Any:
     """Parse YAML (duplicate keys refused) with every failure turned into a one-line CaseError.
 
     With `what` (e.g. "case file"), a text with no document or a null document is an error too.
@@ -549,7 +549,7 @@ def _load_document(text: str) -> Any:
 
 def case_from_yaml_text(text: str, where: str = "<case>", overrides: Iterable[str] = ()) -> Case:
     """Parse YAML text into a validated Case."""
-    return case_from_dict(_parse_yaml(text, where), overrides)
+    return case_from_dict(parse_yaml(text, where), overrides)
 
 
 def read_text_file(path: str | Path, what: str = "case file", error=CaseError) -> str:
@@ -574,7 +574,7 @@ def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     """Read a YAML case file, apply 'key=value' overrides and validate; an empty file (or one
     of only comments) is an error, like a key written twice in a mapping."""
     where = str(path)
-    return case_from_dict(_parse_yaml(read_text_file(path), where, "case file"), overrides)
+    return case_from_dict(parse_yaml(read_text_file(path), where, "case file"), overrides)
 
 
 def case_to_yaml(case: Case) -> str:

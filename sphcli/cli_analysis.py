@@ -24,7 +24,7 @@ FIG_FORMATS = ("png", "pdf", "svg")
 def _user_errors():
     """Exception types that are the user's doing (bad path, not a run file, bad snapshot...)."""
     from .analysis import AnalysisError
-    from .runfile import RunFileError
+    from .rundir.runfile import RunFileError
 
     return (RunFileError, AnalysisError)
 
@@ -40,7 +40,7 @@ def _why(exc: BaseException) -> str:
 
 
 def _open(path: Path):
-    from .runfile import open_run
+    from .rundir.runfile import open_run
 
     try:
         run = open_run(path)

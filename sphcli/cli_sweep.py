@@ -123,7 +123,9 @@ class RichReporter:
 
 
 def _executor(jobs, threads, scheduler, dask_local):
-    from .sweep import DaskExecutor, LocalPool, available_cores
+    from .sweep.cores import available_cores
+    from .sweep.dask_executor import DaskExecutor
+    from .sweep.local_pool import LocalPool
 
     if threads is not None and threads < 0:
         fail(f"--threads {threads}: must be >= 0 (0: automatic)")
@@ -154,7 +156,8 @@ def _dry_run(sw, ex):
     from rich import box
     from rich.table import Table
 
-    from .sweep import plan_sweep, schedule_makespan
+    from .sweep.cost import schedule_makespan
+    from .sweep.orchestrate import plan_sweep
 
     threads = ex.threads or 1
     rows = plan_sweep(sw, threads)
@@ -208,7 +211,8 @@ def _dry_run_json(sw, ex):
     import json
 
     from .jsonsafe import clean
-    from .sweep import plan_sweep, schedule_makespan
+    from .sweep.cost import schedule_makespan
+    from .sweep.orchestrate import plan_sweep
 
     threads = ex.threads or 1
     rows = plan_sweep(sw, threads)
@@ -283,7 +287,9 @@ def sweep(
     finished, 1 when some failed, 130 when stopped (rerun the same command to resume).
     """
     from .case import CaseError
-    from .sweep import ExecutorError, load_sweep, run_sweep
+    from .sweep.executor import ExecutorError
+    from .sweep.orchestrate import run_sweep
+    from .sweep.spec import load_sweep
 
     _init_consoles()
     if json_out and not dry_run:

@@ -1,21 +1,24 @@
 """How a run that did not finish is reported: the one mapping from the exceptions `run_case`
-ends with to a status and a one-line message, shared by `sphwave run` (sphcli.cli, which turns the
-status into an exit code) and a sweep's worker (sphcli.sweep, which records it in sweep.json).
+ends with to a status and a one-line message, shared by `sphwave run` (sphcli.cli.run, which turns
+the status into an exit code) and a sweep's worker (sphcli.sweep.worker, which records it in
+sweep.json).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
-INTERRUPTED = "interrupted"   # stopped by SIGINT/SIGTERM after writing a checkpoint
-UNSTABLE = "unstable"         # stopped by the health check; the last good state is kept
-FAILED = "failed"             # the case, the run directory, a run file, the memory or the disk
+from .rundir.status import RunStatus, SweepRunStatus
+
+INTERRUPTED = RunStatus.INTERRUPTED   # stopped by SIGINT/SIGTERM after writing a checkpoint
+UNSTABLE = RunStatus.UNSTABLE         # stopped by the health check; the last good state is kept
+FAILED = SweepRunStatus.FAILED        # the case, the run directory, a run file, memory or disk
 
 
 def run_failure(exc: BaseException, case, run_dir: str | Path) -> tuple[str, str] | None:
     """(status, one-line message) for an exception that ended `run_case(case, run_dir)`, or None
     for one that is not a run's own failure (a bug: the caller keeps its traceback)."""
     from .case import CaseError
-    from .runfile import RunFileError
+    from .rundir.runfile import RunFileError
     from .solver.driver import RunDirectoryError, RunInterrupted
     from .solver.simulation import UnstableRun
 

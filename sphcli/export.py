@@ -18,22 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import replace_through_temporary
 from .lock import run_dir_lock
-
-VTU_DIR = "vtu"
-PVD_FILE = "run.pvd"
+from .rundir.layout import PVD_FILE, VTU_DIR
 _VTU_RE = re.compile(r"^snapshot_(\d{6})\.vtu$")
 FIELDS = ("x", "y", "u", "v", "rho", "p", "m")
 
 
 def vtu_name(index: int) -> str:
     return f"snapshot_{index:06d}.vtu"
-
-
-def _replace_atomically(tmp: Path, path: Path) -> None:
-    with open(tmp, "rb+") as fh:
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def write_vtu(path, fields: dict, vorticity=None) -> Path:
@@ -59,13 +52,8 @@ def write_vtu(path, fields: dict, vorticity=None) -> Path:
         data["vorticity"] = w
     mesh = meshio.Mesh(pts, [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
                        point_data=data)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        meshio.write(tmp, mesh, file_format="vtu", binary=True)
-        _replace_atomically(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    replace_through_temporary(
+        path, lambda tmp: meshio.write(tmp, mesh, file_format="vtu", binary=True))
     return path
 
 
@@ -77,14 +65,11 @@ def write_pvd_entries(pvd_path, entries) -> Path:
     for t, fname in sorted(entries, key=lambda e: (e[0], e[1])):
         ET.SubElement(coll, "DataSet", timestep=repr(float(t)), group="", part="0", file=fname)
     ET.indent(root)
-    tmp = pvd_path.with_name(f".{pvd_path.name}.tmp{os.getpid()}")
-    try:
+    def build(tmp: Path):
         with open(tmp, "wb") as fh:
             ET.ElementTree(root).write(fh, encoding="utf-8", xml_declaration=True)
-        _replace_atomically(tmp, pvd_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+
+    replace_through_temporary(pvd_path, build)
     return pvd_path
 
 
@@ -97,7 +82,7 @@ def read_pvd(pvd_path) -> list[tuple[float, str]]:
 def write_pvd(run_dir, out_dir=None) -> Path:
     """Rebuild OUT/run.pvd (OUT = DIR/vtu by default) from the snapshot_NNNNNN.vtu files present,
     with their times from the run file's snapshot index."""
-    from .runfile import open_run
+    from .rundir.runfile import open_run
 
     run = open_run(run_dir)
     out = Path(out_dir) if out_dir is not None else run.dir / VTU_DIR
@@ -134,7 +119,7 @@ def export_run(run_dir, out_dir=None, indices=None, fmt: str = "vtu") -> dict:
     """Export every (or the given) snapshot of a run as VTU plus a .pvd collection
     (`sphwave export`); vorticity is included where /analysis/vorticity holds it. Holds the
     run directory's writer lock (lock.RunDirLocked, an OSError, when another writer has it)."""
-    from .runfile import open_run
+    from .rundir.runfile import open_run
 
     if fmt != "vtu":
         raise ValueError(f"unknown export format {fmt!r}; choose vtu")

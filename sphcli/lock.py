@@ -28,7 +28,8 @@ import threading
 import time
 from pathlib import Path
 
-LOCK_FILE = ".lock"
+from .rundir.layout import LOCK_FILE
+
 _INFO_WAIT_S = 1.0          # how long a refused writer waits for the holder to record itself
 
 _held: dict[tuple[int, int], list] = {}    # (st_dev, st_ino) -> [thread ident, count, fd]

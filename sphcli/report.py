@@ -63,8 +63,9 @@ class Row:
 def collect(sweep_dir: str | Path, progress: Callable[[str], None] | None = None,
             refresh: bool = False) -> tuple[dict, list[Row]]:
     """The manifest (or a stand-in made from the run directories found) and one Row per run."""
-    from .runfile import RUN_FILE, RunFileError
-    from .manifest import read_manifest
+    from .rundir.layout import RUN_FILE
+    from .rundir.manifest import read_manifest
+    from .rundir.runfile import RunFileError
 
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
@@ -144,7 +145,7 @@ def _safe(text: str) -> str:
 def groups(rows: list[Row], swept: list[str]) -> list[tuple[str, str, list[Row]]]:
     """Runs that differ only in the kernel, for the side-by-side figures: (title, file tag, rows
     in kernel order)."""
-    from .manifest import run_name_part
+    from .rundir.naming import run_name_part
 
     out: dict[tuple, list[Row]] = {}
     for r in rows:
@@ -201,7 +202,7 @@ def pair_figures(title: str, tag: str, rows: list[Row], fig_dir: Path) -> dict:
     and radial particle density at a common time, in kernel order (WC2, RGK, ...)."""
     from .analysis import plots
     from .analysis.energy import analyze_energy
-    from .runfile import open_run
+    from .rundir.runfile import open_run
 
     runs = [open_run(r.dir) for r in rows]
     res: dict[str, Any] = dict(title=title, rows=rows, energy=None, vorticity=[], rdf=[], notes=[])

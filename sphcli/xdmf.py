@@ -17,7 +17,9 @@ import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-XDMF_FILE = "run.xdmf"
+from .atomic import replace_through_temporary
+from .rundir.layout import XDMF_FILE, snapshot_link, snapshot_name, snapshot_path
+
 SCALARS = ("u", "v", "rho", "p", "m")
 
 _sizes: dict[tuple[str, int, int], int] = {}   # (snapshot path, mtime_ns, size) -> particles
@@ -50,8 +52,8 @@ def xdmf_text(entries) -> str:
            '<Xdmf Version="2.0">', ' <Domain>',
            '  <Grid Name="run" GridType="Collection" CollectionType="Temporal">']
     for index, t, n in sorted(entries, key=lambda e: (e[1], e[0])):
-        name = f"{int(index):06d}"
-        ref = f"snapshots/{name}.h5:/snapshot/"
+        name = snapshot_name(int(index))
+        ref = f"{snapshot_link(name)}:/snapshot/"
         x, y, u, v = (_item(ref + k, n) for k in ("x", "y", "u", "v"))
         out += [f'   <Grid Name={quoteattr(name)} GridType="Uniform">',
                 f'    <Time Value="{float(t)!r}"/>',
@@ -77,8 +79,6 @@ def write_run_xdmf(run_dir, snapshots, sizes: dict | None = None) -> Path:
     """Rewrite DIR/run.xdmf (atomically: temporary file, fsync, rename, directory fsync) for
     the snapshots given as (index, t, ...) tuples; `sizes` (index -> particles) spares reading
     those files' sizes."""
-    from .atomic import replace_through_temporary
-
     run_dir = Path(run_dir)
     sizes = sizes or {}
     entries = []
@@ -86,7 +86,7 @@ def write_run_xdmf(run_dir, snapshots, sizes: dict | None = None) -> Path:
         index, t = int(s[0]), float(s[1])
         n = sizes.get(index)
         if n is None:
-            n = _particles(run_dir / "snapshots" / f"{index:06d}.h5")
+            n = _particles(snapshot_path(run_dir, index))
         entries.append((index, t, int(n)))
     text = xdmf_text(entries).encode("utf-8")
     path = run_dir / XDMF_FILE

@@ -17,7 +17,8 @@ from sphcli.analysis.vorticity import (analyze_vorticity, shepard_average, store
                                        stored_vorticity, velocity_gradients, vorticity_noise)
 from sphcli.case import case_to_yaml, load_case
 from sphcli.cli_analysis import register
-from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run
+from sphcli.rundir.runfile import ENERGY_KEYS, open_run
+from sphcli.rundir.writer import RunWriter
 
 CASE = "cases/standing_wave.yaml"
 

@@ -2,12 +2,18 @@
 
 Every `import` in every module of sphcli/ counts, function-local ones included. The rules:
 
-* only the command-line modules (sphcli/cli.py, sphcli/cli_*.py) import a command-line module;
-* the solver (sphcli/solver/*) imports nothing of the analyses, the sweep, the report, the
+* nothing imports the command line (sphcli/cli/) except the command line itself;
+* the solver (sphcli/solver/) imports nothing of the analyses, the sweep, the report, the
   error messages, the export or the command line;
-* the sweep side (sweep, manifest) does not import the report, nor the report the sweep;
+* the run directory (sphcli/rundir/) does not import the solver;
+* the sweep (sphcli/sweep/) does not import the report (sphcli/report/), nor the report the
+  sweep: they meet in sphcli/rundir (names, manifest) and sphcli/analysis/summary.py;
 * no module imports another module's private name (`from .x import _y`);
 * there is no import cycle among the modules of sphcli.
+
+A module importing its sibling initialises their package first, but that is no dependency on
+the package: an edge from a module to a package that encloses it counts only when the module
+takes a name from the package's __init__ (`from . import AnalysisError`).
 
 Each failure names the offending edge as `importer -> imported (file:line: statement)`.
 """
@@ -21,14 +27,6 @@ import pytest
 
 PACKAGE = "sphcli"
 ROOT = Path(__file__).resolve().parents[1] / PACKAGE
-
-# (module, imported from, name): private names still imported from sphcli/case.py, whose owner
-# is to make them public; remove an entry when its import goes.
-KNOWN_PRIVATE_IMPORTS = {
-    ("sphcli.sweep", "sphcli.case", "_parse_override"),
-    ("sphcli.sweep", "sphcli.case", "_parse_yaml"),
-    ("sphcli.sweep", "sphcli.case", "_show"),
-}
 
 
 @dataclass(frozen=True)
@@ -74,8 +72,15 @@ def imports(name: str, path: Path, known: set[str], root: Path = ROOT
         text = " ".join((ast.get_source_segment(source_text, node) or "").split())
         return Edge(name, target, rel, node.lineno, text)
 
-    def add(target: str, node: ast.AST):
-        edges.extend(edge(t, node) for t in _with_parents(target) if t in known and t != name)
+    def add(target: str, node: ast.AST, names_taken: bool = True):
+        """Edges to `target` and its packages; not to a package enclosing this module, unless it
+        is `target` itself and names are taken from it."""
+        for t in _with_parents(target):
+            if t not in known or t == name:
+                continue
+            if name.startswith(t + ".") and (t != target or not names_taken):
+                continue
+            edges.append(edge(t, node))
 
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -91,7 +96,8 @@ def imports(name: str, path: Path, known: set[str], root: Path = ROOT
                 source = node.module or ""
             if source.split(".")[0] != PACKAGE:
                 continue
-            add(source, node)
+            takes_names = any(f"{source}.{a.name}" not in known for a in node.names)
+            add(source, node, takes_names)
             for alias in node.names:
                 if f"{source}.{alias.name}" in known:     # `from . import theory`: a module
                     add(f"{source}.{alias.name}", node)
@@ -142,37 +148,35 @@ def find_cycle(edges: list[Edge]) -> list[Edge] | None:
     return None
 
 
-def is_cli(module: str) -> bool:
-    last = module.split(".")[-1]
-    return module.count(".") == 1 and (last == "cli" or last.startswith("cli_"))
-
-
 def under(module: str, *prefixes: str) -> bool:
     return any(module == p or module.startswith(p + ".") for p in prefixes)
 
 
-SOLVER_MUST_NOT_IMPORT = ("sphcli.analysis", "sphcli.sweep", "sphcli.manifest", "sphcli.report",
-                          "sphcli.errors", "sphcli.export")
+def is_cli(module: str) -> bool:
+    return under(module, "sphcli.cli")
+
+
+SOLVER_MUST_NOT_IMPORT = ("sphcli.analysis", "sphcli.sweep", "sphcli.report", "sphcli.errors",
+                          "sphcli.export", "sphcli.cli")
 
 
 def violations(edges: list[Edge], names: list[tuple[Edge, str]]) -> dict[str, list[str]]:
-    bad: dict[str, list[str]] = {k: [] for k in ("cli", "solver", "sweep/report", "private")}
+    bad: dict[str, list[str]] = {k: [] for k in ("cli", "solver", "rundir", "sweep/report",
+                                                 "private")}
     for e in edges:
         if is_cli(e.imported) and not is_cli(e.importer):
             bad["cli"].append(str(e))
-        if under(e.importer, "sphcli.solver") and (
-                under(e.imported, *SOLVER_MUST_NOT_IMPORT) or is_cli(e.imported)):
+        if under(e.importer, "sphcli.solver") and under(e.imported, *SOLVER_MUST_NOT_IMPORT):
             bad["solver"].append(str(e))
-        sweep_to_report = under(e.importer, "sphcli.sweep", "sphcli.manifest") and \
-            under(e.imported, "sphcli.report")
-        report_to_sweep = under(e.importer, "sphcli.report", "sphcli.manifest") and \
-            under(e.imported, "sphcli.sweep")
+        if under(e.importer, "sphcli.rundir") and under(e.imported, "sphcli.solver"):
+            bad["rundir"].append(str(e))
+        sweep_to_report = under(e.importer, "sphcli.sweep") and under(e.imported, "sphcli.report")
+        report_to_sweep = under(e.importer, "sphcli.report") and under(e.imported, "sphcli.sweep")
         if sweep_to_report or report_to_sweep:
             bad["sweep/report"].append(str(e))
     for e, name in names:
         private = name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
-        if private and e.imported != e.importer and \
-                (e.importer, e.imported, name) not in KNOWN_PRIVATE_IMPORTS:
+        if private and e.imported != e.importer:
             bad["private"].append(f"{e} imports the private name {name}")
     return bad
 
@@ -185,22 +189,31 @@ def graph():
 def test_the_import_graph_is_read_from_every_module(graph):
     edges, _ = graph
     mods = modules()
-    assert len(mods) > 30 and {"sphcli.cli", "sphcli.solver.rhs", "sphcli.analysis.energy"} <= set(mods)
+    assert len(mods) > 50 and {"sphcli.cli", "sphcli.solver.rhs", "sphcli.analysis.energy",
+                               "sphcli.rundir.layout", "sphcli.sweep.spec",
+                               "sphcli.report.document"} <= set(mods)
     found = {(e.importer, e.imported) for e in edges}
-    assert ("sphcli.cli", "sphcli.cli_sweep") in found                    # from . import cli_sweep
+    assert ("sphcli.cli", "sphcli.cli.sweep") in found                    # from . import sweep
     assert ("sphcli.solver.rhs", "sphcli.solver.ghosts") in found         # module level
-    assert ("sphcli.analysis.vorticity", "sphcli.runfile") in found       # function-local
+    assert ("sphcli.analysis.vorticity", "sphcli.rundir.writer") in found  # function-local
+    assert ("sphcli.analysis.vorticity", "sphcli.rundir") in found        # ... and its package
     assert ("sphcli.analysis.energy", "sphcli.analysis") in found         # from . import AnalysisError
+    assert ("sphcli.sweep.spec", "sphcli.sweep") not in found            # a sibling's package
 
 
 def test_only_the_command_line_imports_the_command_line(graph):
     bad = violations(*graph)["cli"]
-    assert not bad, "a module outside sphcli/cli*.py imports the command line:\n" + "\n".join(bad)
+    assert not bad, "a module outside sphcli/cli/ imports the command line:\n" + "\n".join(bad)
 
 
 def test_the_solver_imports_no_analysis_sweep_report_or_command_line(graph):
     bad = violations(*graph)["solver"]
     assert not bad, "the solver imports a layer above it:\n" + "\n".join(bad)
+
+
+def test_the_run_directory_does_not_import_the_solver(graph):
+    bad = violations(*graph)["rundir"]
+    assert not bad, "sphcli/rundir imports the solver:\n" + "\n".join(bad)
 
 
 def test_the_sweep_and_the_report_do_not_import_each_other(graph):
@@ -211,12 +224,6 @@ def test_the_sweep_and_the_report_do_not_import_each_other(graph):
 def test_no_module_imports_another_modules_private_names(graph):
     bad = violations(*graph)["private"]
     assert not bad, "private names imported across modules:\n" + "\n".join(bad)
-
-
-def test_the_known_private_imports_are_still_there(graph):
-    """An exception that is no longer needed is removed from KNOWN_PRIVATE_IMPORTS."""
-    seen = {(e.importer, e.imported, n) for e, n in graph[1]}
-    assert KNOWN_PRIVATE_IMPORTS <= seen, f"gone, remove: {sorted(KNOWN_PRIVATE_IMPORTS - seen)}"
 
 
 def test_there_is_no_import_cycle(graph):
@@ -243,3 +250,19 @@ def test_a_cycle_is_found_and_named_edge_by_edge(tmp_path):
     assert [f"{e.importer} {e.imported} {n}" for e, n in names] == \
         ["sphcli.a sphcli.sub.b f", "sphcli.sub.b sphcli.a _g"]
     assert violations(edges, names)["private"]
+
+
+def test_a_package_importing_its_modules_is_no_cycle_unless_they_take_its_names(tmp_path):
+    """p/__init__ imports p.a, p.a imports its sibling p.b: no cycle (p.a -> p is no edge);
+    once p.b takes a name from p's __init__ (`from . import f`), p -> p.a -> p.b -> p is one."""
+    root = tmp_path / PACKAGE
+    pkg = root / "p"
+    pkg.mkdir(parents=True)
+    (root / "__init__.py").write_text("")
+    (pkg / "__init__.py").write_text("from .a import f\n")
+    (pkg / "a.py").write_text("from .b import g\n\ndef f():\n    return g()\n")
+    (pkg / "b.py").write_text("def g():\n    return 1\n")
+    assert find_cycle(import_graph(root)[0]) is None
+    (pkg / "b.py").write_text("from . import f\n\ndef g():\n    return f\n")
+    cycle = find_cycle(import_graph(root)[0])
+    assert cycle is not None and {e.importer for e in cycle} == {"sphcli.p", "sphcli.p.a", "sphcli.p.b"}

@@ -12,7 +12,8 @@ from sphcli.case import case_to_yaml, load_case
 from sphcli.cli_analysis import register
 from sphcli.export import (export_run, export_snapshot_vtu, read_pvd, vtu_name, write_pvd,
                            write_vtu)
-from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run
+from sphcli.rundir.runfile import ENERGY_KEYS, open_run
+from sphcli.rundir.writer import RunWriter
 
 FIELDS = ("x", "y", "u", "v", "rho", "p", "m")
 

@@ -30,7 +30,7 @@ from typer.testing import CliRunner
 
 from sphcli.case import KERNEL_NAMES, SECTIONS, CaseError, load_case
 from sphcli.cli import app
-from sphcli.runfile import open_run
+from sphcli.rundir.runfile import open_run
 
 ROOT = Path(__file__).resolve().parent.parent
 SMOKE = ROOT / "cases" / "smoke.yaml"
@@ -325,7 +325,7 @@ def sweep_files(draw):
 
 
 def test_fuzzed_sweep_files_dry_run_gives_exit_2_and_one_error_line_or_a_plan(tmp_path, capsys):
-    from sphcli.sweep import load_sweep
+    from sphcli.sweep.spec import load_sweep
 
     if invoke("sweep", "--help").exit_code != 0:
         pytest.skip("no sphwave sweep")
@@ -577,7 +577,7 @@ def test_a_damaged_analysis_group_does_not_stop_the_analysis(smoke_run, tmp_path
 def _enospc_after(monkeypatch, target: str, occurrence: int):
     """write_atomically fails with ENOSPC, after writing part of the file, on the
     `occurrence`-th write of a file named `target`; returns the list of files written."""
-    from sphcli import runfile
+    from sphcli.rundir import writer as runfile
 
     real = runfile.write_atomically
     seen = []

@@ -18,9 +18,13 @@ from sphcli.case import case_to_yaml, load_case
 from sphcli.cli import app
 from sphcli.export import export_run
 from sphcli.lock import LOCK_FILE, RunDirLocked, read_holder, run_dir_lock
-from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run, store_analysis
-from sphcli.manifest import read_manifest
-from sphcli.sweep import execute_run, load_sweep, run_sweep, LocalPool
+from sphcli.rundir.runfile import ENERGY_KEYS, open_run
+from sphcli.rundir.writer import RunWriter, store_analysis
+from sphcli.rundir.manifest import read_manifest
+from sphcli.sweep.local_pool import LocalPool
+from sphcli.sweep.orchestrate import run_sweep
+from sphcli.sweep.spec import load_sweep
+from sphcli.sweep.worker import execute_run
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases" / "smoke.yaml"

@@ -5,7 +5,7 @@ import pytest
 from sphcli import theory
 from sphcli.analysis.energy import fit_ek_maxima
 from sphcli.case import load_case
-from sphcli.runfile import open_run
+from sphcli.rundir.runfile import open_run
 from sphcli.solver.driver import run_case
 
 

@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-from sphcli.runfile import open_run
+from sphcli.rundir.runfile import open_run
 
 # ~850 steps, a checkpoint (and run.h5 rewrite) every 13: the run's progress is visible from
 # outside at that granularity

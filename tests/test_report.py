@@ -13,8 +13,10 @@ from sphcli.analysis.energy import analyze_energy
 from sphcli.analysis.summary import cached_run_summary, run_summary
 from sphcli.cli import app
 from sphcli.report import build_report
-from sphcli.runfile import open_run
-from sphcli.sweep import execute_run, load_sweep, run_sweep
+from sphcli.rundir.runfile import open_run
+from sphcli.sweep.orchestrate import run_sweep
+from sphcli.sweep.spec import load_sweep
+from sphcli.sweep.worker import execute_run
 
 ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()

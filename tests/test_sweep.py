@@ -11,9 +11,14 @@ import pytest
 from typer.testing import CliRunner
 
 from sphcli.cli import app
-from sphcli.manifest import read_manifest, run_name
-from sphcli.sweep import (DaskExecutor, LocalPool, SweepError, estimate_run, lattice_neighbours,
-                          load_sweep, read_attempts, run_sweep, sweep_from_dict)
+from sphcli.rundir.manifest import read_manifest
+from sphcli.rundir.naming import run_name
+from sphcli.sweep.attempts import read_attempts
+from sphcli.sweep.cost import estimate_run, lattice_neighbours
+from sphcli.sweep.dask_executor import DaskExecutor
+from sphcli.sweep.local_pool import LocalPool
+from sphcli.sweep.orchestrate import run_sweep
+from sphcli.sweep.spec import SweepError, load_sweep, sweep_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -261,7 +266,7 @@ def test_interrupted_and_failing_runs_rerun_redoing_only_what_was_unfinished(tmp
     """A finished run is skipped (run.h5 untouched), one stopped part way resumes from its
     checkpoint, one that could not write retries on the next sweep, an unstable one (CFL 4 at
     H/dx 10) is reported with its error without stopping the others; the exit code says so."""
-    from sphcli.runfile import open_run
+    from sphcli.rundir.runfile import open_run
     from sphcli.solver.driver import RunInterrupted, run_case
 
     path = write(tmp_path / "s.yaml", f"""
@@ -390,7 +395,8 @@ def test_the_manifest_is_written_crash_safely_fsync_rename_directory_fsync(tmp_p
     import errno
     import json
 
-    from sphcli.manifest import MANIFEST_FILE, Manifest
+    from sphcli.rundir.layout import MANIFEST_FILE
+    from sphcli.rundir.manifest import Manifest
 
     sw = sweep_from_dict({"base": str(CASES / "smoke.yaml"), "axes": {"physics.Re": [500, 1000]}},
                          "s.yaml", out=tmp_path / "sw")

@@ -17,7 +17,8 @@ from vtk.util.numpy_support import vtk_to_numpy
 from sphcli.case import case_to_yaml, load_case
 from sphcli.cli import app
 from sphcli.export import read_pvd
-from sphcli.runfile import ENERGY_KEYS, RunWriter, open_run
+from sphcli.rundir.runfile import ENERGY_KEYS, open_run
+from sphcli.rundir.writer import RunWriter
 from sphcli.xdmf import XDMF_FILE, read_xdmf_times, write_run_xdmf
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -112,7 +112,8 @@ def analyze_rdf(run, index: int, all_particles: bool = False, dq: float = 0.01) 
 
 def store_rdf(run, result: dict) -> str:
     """Write q and rho_r to run.h5 /analysis/rdf/NNNNNN (attrs t, clustering, samples)."""
-    from ..runfile import snapshot_name, store_analysis
+    from ..rundir.layout import snapshot_name
+    from ..rundir.writer import store_analysis
 
     return store_analysis(run.file, f"analysis/rdf/{snapshot_name(result['index'])}",
                           {"q": result["q"], "rho_r": result["rho_r"]},

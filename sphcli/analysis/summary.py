@@ -14,8 +14,8 @@ import numpy as np
 
 from ..atomic import write_json_atomically
 from ..jsonsafe import clean
+from ..rundir.layout import SUMMARY_FILE
 
-SUMMARY_FILE = "summary.json"
 SUMMARY_VERSION = 2   # 2: wall work, time-integration rest, per-period beta, arrangement history
 FITS = ("ek_maxima", "em_ripple")
 METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_frac", "Wnu_frac",
@@ -26,9 +26,9 @@ METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_
 
 def regular_snapshots(run) -> list[tuple[int, float, int]]:
     """The run's snapshots without the last good state of an unstable run."""
-    from ..runfile import LAST_GOOD_INDEX
+    from ..rundir.layout import is_last_good
 
-    return [s for s in run.snapshot_index() if s[0] != LAST_GOOD_INDEX]
+    return [s for s in run.snapshot_index() if not is_last_good(s[0])]
 
 
 def run_summary(run_dir: str | Path) -> dict:
@@ -37,7 +37,7 @@ def run_summary(run_dir: str | Path) -> dict:
     β/β_exact, Re_eff; the flat keys are the E_k-maxima fit), the energy budget split at the last
     output (fractions of E_m(0)), the vorticity noise index and the clustering index at the last
     regular snapshot."""
-    from ..runfile import open_run
+    from ..rundir.runfile import open_run
 
     run = open_run(run_dir)
     case = run.case
@@ -107,7 +107,7 @@ def run_summary(run_dir: str | Path) -> dict:
 
 
 def _fingerprint(run_dir: Path) -> dict | None:
-    from ..runfile import RUN_FILE
+    from ..rundir.layout import RUN_FILE
 
     try:
         st = (Path(run_dir) / RUN_FILE).stat()

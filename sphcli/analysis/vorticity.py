@@ -182,7 +182,8 @@ def analyze_vorticity(run, index: int, corrected: bool = True) -> dict:
 
 def store_vorticity(run, result: dict) -> str:
     """Write omega (1/s) to run.h5 /analysis/vorticity/NNNNNN with t, step and noise attrs."""
-    from ..runfile import snapshot_name, store_analysis
+    from ..rundir.layout import snapshot_name
+    from ..rundir.writer import store_analysis
 
     attrs = dict(t=result["t"], step=result["step"],
                  method="first-order corrected SPH gradient with ghosts (docs/method.md §7)")

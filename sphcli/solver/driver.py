@@ -6,7 +6,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..runfile import CHECKPOINT_FILE, RUN_FILE, RunFileError, RunWriter, open_run
+from ..rundir.layout import CHECKPOINT_FILE, RUN_FILE
+from ..rundir.runfile import RunFileError, open_run
+from ..rundir.writer import RunWriter
 from .simulation import Simulation, UnstableRun
 
 

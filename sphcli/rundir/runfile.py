@@ -1,4 +1,5 @@
-"""The run directory and its HDF5 files: writer (crash-safe) and reader.
+"""run.h5 and its companion files: the series they hold, and the reader (`open_run`).
+The crash-safe writer is sphcli.rundir.writer; the file names are sphcli.rundir.layout's.
 
 Layout of a run directory DIR:
 
@@ -11,180 +12,30 @@ Layout of a run directory DIR:
     DIR/snapshots/NNNNNN.h5    /snapshot/{x, y, u, v, rho, p, m}, attrs t, step
     DIR/checkpoint.h5          /checkpoint/{x, y, u, v, rho, m, y_init, xb, yb}, attrs
 
-Every file is written to a temporary name, flushed to disk and renamed over the old one,
-so a process killed at any moment leaves the previous complete version of each file.
+Every file is written to a temporary name, flushed to disk and renamed over the old one
+(sphcli.atomic), so a process killed at any moment leaves the previous complete version.
 h5py follows the external links transparently: f["snapshots/000003/x"] reads the array.
 """
 from __future__ import annotations
 
-import datetime as _dt
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from . import __version__
-from .atomic import replace_through_temporary
+from .layout import CHECKPOINT_FILE, LAST_GOOD_INDEX, RUN_FILE, is_snapshot_name, snapshot_name, \
+    snapshot_path
 
 ENERGY_KEYS = ("t", "step", "Ek", "Ep", "Ec", "Em", "Pnu", "Wnu", "Pwall", "Wwall", "Pdiff",
                "Wdiff", "q_min", "clustering")
 WORK_KEYS = ("w_visc", "w_wall", "w_diff")   # integrated works carried by a checkpoint
 SNAPSHOT_KEYS = ("x", "y", "u", "v", "rho", "p", "m")
-RUN_FILE = "run.h5"
-CHECKPOINT_FILE = "checkpoint.h5"
 
 
 class RunFileError(Exception):
     """A run file or directory that cannot be used; the message is one line."""
 
 
-def snapshot_name(index: int) -> str:
-    return f"{index:06d}"
-
-
-def write_atomically(path: Path, fill) -> None:
-    """Create `path` through `fill(h5file)` on a temporary file, fsync, then rename over `path`."""
-    def build(tmp):
-        with h5py.File(tmp, "w") as f:
-            fill(f)
-
-    replace_through_temporary(path, build)
-
-
-def update_atomically(path: Path, modify) -> None:
-    """Apply `modify(h5file)` to a copy of `path`, fsync, and rename the copy over `path`."""
-    import shutil
-
-    def build(tmp):
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "a") as f:
-            modify(f)
-
-    replace_through_temporary(path, build)
-
-
-def store_analysis(run_file: Path, name: str, data, attrs: dict) -> str:
-    """Store an analysis result at `name` in run.h5 (a dataset, or a group of datasets when
-    `data` is a dict), replacing what was there; crash-safe like every other write."""
-    def modify(f):
-        if name in f:
-            del f[name]
-        if isinstance(data, dict):
-            obj = f.create_group(name)
-            for k, v in data.items():
-                obj.create_dataset(k, data=v)
-        else:
-            obj = f.create_dataset(name, data=data)
-        for k, v in attrs.items():
-            obj.attrs[k] = v
-
-    from .lock import run_dir_lock
-
-    with run_dir_lock(Path(run_file).parent, "sphwave analyze"):   # RunDirLocked (an OSError)
-        update_atomically(run_file, modify)
-    return name
-
-
-class RunWriter:
-    """Accumulates the energy series in memory and rewrites run.h5 atomically on `flush`."""
-
-    def __init__(self, run_dir: Path, case_yaml: str):
-        self.dir = Path(run_dir)
-        self.case_yaml = case_yaml
-        self.energy = {k: [] for k in ENERGY_KEYS}
-        self.snapshots: list[tuple[int, float, int]] = []   # (index, t, step)
-        self.created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-        self.status = "running"
-        self.extra_attrs: dict[str, object] = {}
-        (self.dir / "snapshots").mkdir(parents=True, exist_ok=True)
-
-    # -- series -----------------------------------------------------------------------------
-    def add_energy(self, row: dict):
-        """Append one output; a series the row does not carry is recorded as NaN."""
-        for k in ENERGY_KEYS:
-            self.energy[k].append(float(row.get(k, np.nan)))
-
-    def truncate(self, t_max: float, step_max: int):
-        """Keep only what was recorded up to the checkpoint (used on resume)."""
-        keep = [i for i, s in enumerate(self.energy["step"]) if s <= step_max]
-        for k in ENERGY_KEYS:
-            self.energy[k] = [self.energy[k][i] for i in keep]
-        self.snapshots = [s for s in self.snapshots if s[2] <= step_max]
-
-    def add_snapshot(self, index: int, t: float, step: int, fields: dict):
-        def fill(f):
-            g = f.create_group("snapshot")
-            g.attrs["t"] = t
-            g.attrs["step"] = step
-            for k in SNAPSHOT_KEYS:
-                g.create_dataset(k, data=np.asarray(fields[k], dtype=np.float64))
-
-        write_atomically(self.dir / "snapshots" / f"{snapshot_name(index)}.h5", fill)
-        self.snapshots = [s for s in self.snapshots if s[0] != index] + [(index, t, step)]
-        self.flush()
-        from .xdmf import write_run_xdmf   # DIR/run.xdmf for ParaView, kept current
-
-        write_run_xdmf(self.dir, self.snapshots, {index: len(fields["x"])})
-
-    def write_checkpoint(self, state: dict, attrs: dict):
-        """Write checkpoint.h5 (after run.h5, so run.h5 never lags the checkpoint)."""
-        self.flush()
-
-        def fill(f):
-            g = f.create_group("checkpoint")
-            for k, v in state["arrays"].items():
-                g.create_dataset(k, data=v)
-            for k in ("t", "step") + WORK_KEYS:
-                g.attrs[k] = state[k]
-            for k, v in attrs.items():
-                g.attrs[k] = v
-
-        write_atomically(self.dir / CHECKPOINT_FILE, fill)
-
-    # -- the run file -----------------------------------------------------------------------
-    def flush(self):
-        old = self.dir / RUN_FILE
-
-        def fill(f):
-            f.attrs["case"] = self.case_yaml
-            f.attrs["sphwave_version"] = __version__
-            f.attrs["created"] = self.created
-            f.attrs["status"] = self.status
-            for k, v in self.extra_attrs.items():
-                f.attrs[k] = v
-            e = f.create_group("energy")
-            for k in ENERGY_KEYS:
-                e.create_dataset(k, data=np.asarray(self.energy[k], dtype=np.float64))
-            s = f.create_group("snapshots")
-            for index, _t, _step in sorted(self.snapshots):
-                name = snapshot_name(index)
-                s[name] = h5py.ExternalLink(f"snapshots/{name}.h5", "/snapshot")
-            f["checkpoint"] = h5py.ExternalLink(CHECKPOINT_FILE, "/checkpoint")
-            if old.exists():   # keep what `sphwave analyze` stored
-                try:
-                    with h5py.File(old, "r") as fo:
-                        if "analysis" in fo:
-                            fo.copy("analysis", f)
-                except OSError:
-                    pass
-
-        write_atomically(old, fill)
-
-    @classmethod
-    def reopen(cls, run_dir: Path) -> "RunWriter":
-        """Writer that continues an existing run directory (resume)."""
-        run = open_run(run_dir)
-        w = cls(run.dir, run.case_yaml)
-        w.created = run.attrs.get("created", w.created)
-        n = len(run.energy.get("t", []))
-        for k in ENERGY_KEYS:   # a series that an older version did not record: NaN
-            w.energy[k] = list(run.energy.get(k, np.full(n, np.nan)))
-        w.snapshots = [(i, t, s) for i, t, s in run.snapshot_index()]
-        return w
-
-
-# ---------------------------------------------------------------------------------------------
-LAST_GOOD_INDEX = 999999      # the snapshot an unstable run writes ("last good state")
 REQUIRED_ENERGY_KEYS = ("t", "Ek", "Em")
 
 
@@ -262,7 +113,7 @@ class Run:
     @property
     def case(self):
         if self._case is None:
-            from .case import CaseError, case_from_yaml_text
+            from ..case import CaseError, case_from_yaml_text
 
             try:
                 self._case = case_from_yaml_text(self.case_yaml)
@@ -271,14 +122,14 @@ class Run:
         return self._case
 
     def _snapshot_path(self, name: str) -> Path:
-        return self.dir / "snapshots" / f"{name}.h5"
+        return snapshot_path(self.dir, name)
 
     def snapshot_index(self) -> list[tuple[int, float, int]]:
         """(index, t, step) of every readable snapshot; the others are in `unreadable_snapshots`."""
         if self._snap_meta is None:
             meta = []
             for name in self._snap_names:
-                if not (len(name) == 6 and name.isdigit() and name.isascii()):
+                if not is_snapshot_name(name):
                     self._snap_bad[name] = "not a snapshot name (NNNNNN)"
                     continue
                 path = self._snapshot_path(name)

@@ -1,0 +1,13 @@
+"""What lies on disk: a run directory and a sweep's output directory.
+
+* `layout`    every file name of a run directory and of a sweep directory, snapshot naming,
+              the last-good snapshot index
+* `status`    the status vocabularies: a run's (run.h5), a sweep run's (sweep.json)
+* `runfile`   run.h5's series and the reader (`open_run`, `Run`)
+* `writer`    the crash-safe writer (`RunWriter`, `store_analysis`)
+* `state`     what a run directory holds for a case: new, resume, finished or conflict
+* `naming`    a sweep run's directory name from its swept parameters
+* `manifest`  a sweep's OUT/sweep.json
+
+Nothing here imports the solver; the package's modules are imported by name (no re-exports).
+"""

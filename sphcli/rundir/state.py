@@ -1,0 +1,52 @@
+"""What a run directory holds for a case: `RunDirState` new, resume, finished or conflict.
+
+The decision a sweep makes for each of its runs (the dry run's plan, the worker before it
+starts), read from DIR/run.h5 and DIR/checkpoint.h5 only.
+"""
+from __future__ import annotations
+
+from enum import Enum
+from pathlib import Path
+
+from .layout import CHECKPOINT_FILE, RUN_FILE
+from .status import RunStatus
+
+
+class RunDirState(str, Enum):
+    __str__ = str.__str__
+    __format__ = str.__format__
+
+    NEW = "new"              # nothing there (or nothing to resume from): start the run
+    RESUME = "resume"        # a run of this case that stopped: continue from its checkpoint
+    FINISHED = "finished"    # a finished run of this case: nothing to do
+    CONFLICT = "conflict"    # unreadable, or a run of another case: leave it alone
+
+
+def run_dir_state(run_dir: str | Path, case_yaml: str) -> tuple[RunDirState, str]:
+    """(state, note) of `run_dir` for the case `case_yaml`; the note says why (or is '')."""
+    from .runfile import RunFileError, open_run
+
+    run_dir = Path(run_dir)
+    if not (run_dir / RUN_FILE).exists():
+        return RunDirState.NEW, ""
+    try:
+        run = open_run(run_dir)
+    except RunFileError as exc:
+        return RunDirState.CONFLICT, str(exc)
+    if run.case_yaml != case_yaml:
+        return RunDirState.CONFLICT, (
+            f"{run_dir}: holds a run of a different case (did the sweep file or its base "
+            "change?); move that directory away to rerun it")
+    status = str(run.attrs.get("status", ""))
+    if status == RunStatus.FINISHED:
+        return RunDirState.FINISHED, ""
+    if not (run_dir / CHECKPOINT_FILE).exists():
+        return RunDirState.NEW, f"{status}, no checkpoint"
+    try:
+        import h5py
+
+        with h5py.File(run_dir / CHECKPOINT_FILE, "r") as f:
+            step = int(f["checkpoint"].attrs["step"])
+    except (OSError, KeyError, ValueError):
+        return RunDirState.RESUME, status
+    return RunDirState.RESUME, f"{status} at step {step}"

@@ -1,0 +1,53 @@
+"""The dry run's cost model (issue 4): particles, lattice neighbours, time steps and wall time
+of a run, and the makespan of a sweep on parallel slots.
+
+~1.0e6 particle-steps/s on 2 threads at dx/h = 0.5 (44 lattice neighbours), ~5x slower per
+particle-step at dx/h = 0.222 (248 neighbours): seconds per particle-step per thread =
+(NB_OFFSET + neighbours) / (NB_OFFSET + 44) / RATE_PER_THREAD.
+"""
+from __future__ import annotations
+
+import math
+
+from ..case import Case
+
+RATE_PER_THREAD = 5.0e5
+NB_OFFSET = 7.0
+UMAX_FACTOR = 0.09   # max |u| ~ 0.09 sqrt(gH) eps / 0.1 (0.0888 at eps 0.1: docs/method.md §2.1)
+
+
+def lattice_neighbours(dx_h: float) -> int:
+    """Lattice points within the support 0 < r < 2h of a point of a square lattice of spacing dx."""
+    r = 2.0 / dx_h
+    m = int(math.floor(r))
+    return sum(1 for i in range(-m, m + 1) for j in range(-m, m + 1)
+               if (i or j) and i * i + j * j < r * r * (1 - 1e-12))
+
+
+def estimate_run(case: Case, threads: int = 2) -> dict:
+    """Particles, neighbours, time steps and wall-time estimate of one run (cost model above)."""
+    from ..solver.constants import constants_from_case, time_step
+
+    p = case.physics
+    c = constants_from_case(case)
+    umax = UMAX_FACTOR * math.sqrt(p.g * p.H) * p.epsilon / 0.1
+    dt = time_step(c, case.time.cfl, umax)
+    n_snap = int(math.floor(case.time.periods / case.output.snapshot_every + 1e-9))
+    steps = int(math.ceil(case.t_end / dt - 1e-9)) + n_snap
+    nb = lattice_neighbours(case.discretization.dx_h)
+    ps = case.n_fluid * steps
+    per = (NB_OFFSET + nb) / (NB_OFFSET + 44.0) / (RATE_PER_THREAD * max(1, threads))
+    return dict(n_fluid=case.n_fluid, neighbours=nb, steps=steps, dt=dt,
+                particle_steps=float(ps), seconds=ps * per)
+
+
+def schedule_makespan(seconds: list[float], slots: int) -> float:
+    """Wall time of running jobs of these lengths, longest first (as run_sweep orders them),
+    on `slots` parallel slots, each job on the slot that frees first."""
+    if not seconds:
+        return 0.0
+    free = [0.0] * max(1, slots)
+    for s in sorted(seconds, reverse=True):
+        i = min(range(len(free)), key=free.__getitem__)
+        free[i] += s
+    return max(free)
