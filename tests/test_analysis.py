@@ -16,7 +16,7 @@ from sphcli.analysis.rdf import bin_edges, lattice_reference, radial_density
 from sphcli.analysis.vorticity import (analyze_vorticity, shepard_average, store_vorticity,
                                        stored_vorticity, velocity_gradients, vorticity_noise)
 from sphcli.case import case_to_yaml, load_case
-from sphcli.cli_analysis import register
+from sphcli.cli import analyze, export, kernels
 from sphcli.rundir.runfile import ENERGY_KEYS, open_run
 from sphcli.rundir.writer import RunWriter
 
@@ -34,7 +34,8 @@ def make_app():
     def _root():
         """test app"""
 
-    register(app)
+    for family in (analyze, kernels, export):
+        family.register(app)
     return app
 
 

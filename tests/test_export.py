@@ -9,7 +9,7 @@ import typer
 from typer.testing import CliRunner
 
 from sphcli.case import case_to_yaml, load_case
-from sphcli.cli_analysis import register
+from sphcli.cli import export
 from sphcli.export import (export_run, export_snapshot_vtu, read_pvd, vtu_name, write_pvd,
                            write_vtu)
 from sphcli.rundir.runfile import ENERGY_KEYS, open_run
@@ -100,7 +100,7 @@ def test_cli_export_and_its_errors(run_dir, tmp_path):
     def _root():
         """test app"""
 
-    register(app)
+    export.register(app)
     r = CliRunner().invoke(app, ["export", str(d), "--out", str(tmp_path / "pv")])
     assert r.exit_code == 0, r.output
     assert "wrote 3 VTU files" in r.stdout

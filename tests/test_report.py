@@ -12,7 +12,7 @@ from sphcli.analysis import summary as summary_mod
 from sphcli.analysis.energy import analyze_energy
 from sphcli.analysis.summary import cached_run_summary, run_summary
 from sphcli.cli import app
-from sphcli.report import build_report
+from sphcli.report.document import build_report
 from sphcli.rundir.runfile import open_run
 from sphcli.sweep.orchestrate import run_sweep
 from sphcli.sweep.spec import load_sweep

@@ -1,33 +1,15 @@
-"""The `sphwave` command line (typer): thin parsing and printing around the library."""
+"""`sphwave run`: one case into a run directory, with a progress bar, the preflight warnings
+and the summary table; the run's failure as one line `error:` and its exit code."""
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import List, Optional
 
 import typer
 
-from .cli_common import StopRequest, console, err_console, fail, stdout_console, warn
-
-app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
-
-
-def _version(value: bool):
-    if value:
-        from . import __version__
-
-        typer.echo(f"sphwave {__version__}")
-        raise typer.Exit(0)
-
-
-@app.callback()
-def _root(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                 help="print sphwave's version and exit"),
-):
-    """sphwave: run cases and sweeps, analyse run files, export for ParaView."""
+from ..rundir.layout import CHECKPOINT_FILE, RUN_FILE, last_good_path
+from ._common import StopRequest, console, err_console, fail, stdout_console, warn
 
 
 def _progress_bar(case):
@@ -46,7 +28,7 @@ def _print_summary(case, summary):
     import numpy as np
     from rich.table import Table
 
-    from . import theory
+    from .. import theory
 
     p = case.physics
     t = summary.t_end
@@ -66,7 +48,7 @@ def _print_summary(case, summary):
                 " | ".join(f"{name} {v:.4f}" if np.isfinite(v) else f"{name} n/a"
                            for name, v in (("SPH", summary.ek_ratio), ("Lighthill", light),
                                            ("exact linear", exact))))
-    tab.add_row("run file", str(Path(summary.run_dir) / "run.h5"))
+    tab.add_row("run file", str(Path(summary.run_dir) / RUN_FILE))
     stdout_console().print(tab)
     clustering = summary.extra.get("clustering_index", 0.0)
     if clustering > CLUSTERING_WARNING:
@@ -89,7 +71,6 @@ def _set_threads(threads: int):
             fail(f"--threads {threads}: {exc}")
 
 
-@app.command()
 def run(
     case_file: Path = typer.Argument(..., help="case YAML file"),
     out: Optional[Path] = typer.Option(None, "--out", "-o",
@@ -101,7 +82,7 @@ def run(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar"),
 ):
     """Run one case and write DIR/run.h5 (energies, snapshots, checkpoint)."""
-    from .case import CaseError, load_case
+    from ..case import CaseError, load_case
 
     try:
         case = load_case(case_file, set_)
@@ -117,7 +98,7 @@ def run(
 
 def _take_run_dir_lock(run_dir: Path, what: str):
     """The writer's lock of `run_dir` (created if needed), or one line `error:` and exit 2."""
-    from .lock import RunDirLocked, run_dir_lock
+    from ..lock import RunDirLocked, run_dir_lock
 
     if run_dir.exists() and not run_dir.is_dir():
         fail(f"{run_dir}: exists and is not a directory")
@@ -132,9 +113,9 @@ def _take_run_dir_lock(run_dir: Path, what: str):
 
 def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quiet):
     """The body of `sphwave run`, with the run directory's lock held."""
-    from .case import case_to_yaml
-    from .errors import INTERRUPTED, UNSTABLE, run_failure
-    from .solver.driver import run_case
+    from ..case import case_to_yaml
+    from ..errors import INTERRUPTED, UNSTABLE, run_failure
+    from ..solver.driver import run_case
 
     _set_threads(threads or case.solver.threads)
     for w in _preflight_warnings(case):
@@ -142,7 +123,7 @@ def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quie
 
     vtu = None
     if case.output.vtu:
-        from .export import export_snapshot_vtu as vtu
+        from ..export import export_snapshot_vtu as vtu
 
     with StopRequest() as stop:
         last = [0.0]
@@ -180,15 +161,15 @@ def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quie
             if status == INTERRUPTED:
                 again = " ".join(["sphwave", "run", str(case_file), "--out", str(run_dir)]
                                  + [f"--set {s}" for s in set_] + ["--resume"])
-                fail(f"{message}; checkpoint written to {run_dir}/checkpoint.h5; resume with: "
+                fail(f"{message}; checkpoint written to {run_dir / CHECKPOINT_FILE}; resume with: "
                      f"{again}", code=130)
             if status == UNSTABLE:
-                fail(f"{message}; last good state in {run_dir}/snapshots/999999.h5", code=3)
+                fail(f"{message}; last good state in {last_good_path(run_dir)}", code=3)
             fail(message)
         except KeyboardInterrupt:
             if bar is not None:
                 bar.stop()
-            fail(f"stopped at once (second interrupt); {run_dir}/checkpoint.h5 holds the last "
+            fail(f"stopped at once (second interrupt); {run_dir / CHECKPOINT_FILE} holds the last "
                  "checkpoint, --resume continues from it", code=130)
         finally:
             if bar is not None:
@@ -198,7 +179,7 @@ def _run_locked(case, case_file, run_dir, set_, resume, overwrite, threads, quie
 
 def _preflight_warnings(case) -> list[str]:
     """Warn before starting when the step is absurdly small or the memory too large."""
-    from .solver.constants import constants_from_case, time_step
+    from ..solver.constants import constants_from_case, time_step
 
     out = []
     c = constants_from_case(case)
@@ -206,7 +187,7 @@ def _preflight_warnings(case) -> list[str]:
     steps = case.t_end / dt
     if steps > 5e6:
         out.append(f"about {steps:.2g} time steps (dt = {dt:.3g} s); this run will take very long")
-    from .solver.ghosts import ghost_capacity
+    from ..solver.ghosts import ghost_capacity
 
     r = (2.0 * c.h + c.skin) / c.dx
     n_all = case.n_fluid + ghost_capacity(case.nx, case.ny, r)
@@ -221,7 +202,7 @@ def _preflight_warnings(case) -> list[str]:
                        f"{total / 2**30:.1f} GiB")
     except (ValueError, OSError, AttributeError):
         pass
-    from .solver.equilibrium import wall_warning
+    from ..solver.equilibrium import wall_warning
 
     wall = wall_warning(case)
     if wall:
@@ -229,19 +210,6 @@ def _preflight_warnings(case) -> list[str]:
     return out
 
 
-def _register_subcommands():
-    from . import cli_analysis, cli_sweep
-
-    cli_analysis.register(app)
-    cli_sweep.register(app)
-
-
-_register_subcommands()
-
-
-def main():  # pragma: no cover
-    app()
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+def register(app: typer.Typer) -> None:
+    """Add `run` to the sphwave app."""
+    app.command("run")(run)

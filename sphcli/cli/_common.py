@@ -1,6 +1,7 @@
-"""What the command-line modules (sphcli.cli, sphcli.cli_analysis, sphcli.cli_sweep) share: the
-consoles, the one-line `error: ...` exit and `warning: ...` line, and the SIGINT/SIGTERM stop
-flag. Only command-line modules import this one; the library never prints.
+"""What the command-line modules (sphcli/cli/) share: the consoles, the one-line `error: ...`
+exit and `warning: ...` line, the SIGINT/SIGTERM stop flag and the colours of the statuses.
+Only command-line modules import this one; the library never prints. The one map from a run's
+exceptions to a status and message is sphcli.errors.run_failure (shared with the sweep worker).
 """
 from __future__ import annotations
 
@@ -62,3 +63,7 @@ class StopRequest:
         for s, h in self._old.items():
             signal.signal(s, h)
         return False
+
+
+STATUS_STYLE = {"finished": "green", "failed": "red", "unstable": "red", "lost": "red",
+                "interrupted": "yellow", "pending": "dim", "running": "cyan"}

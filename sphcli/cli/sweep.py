@@ -1,5 +1,5 @@
-"""CLI commands `sphwave sweep` and `sphwave report` (typer): thin parsing and printing around
-sphcli.sweep and sphcli.report. `sphcli.cli` calls `register(app)`.
+"""`sphwave sweep` (typer): the executor from the options, the dry run (table or JSON), the
+sweep with its progress (sphcli.cli.sweep_progress) and the final table; thin around sphcli.sweep.
 
 Errors the user can cause print one line `error: ...` on stderr and exit with status 2.
 `sweep` exits 0 when every run finished, 1 when some run failed (unstable, error, worker lost),
@@ -11,12 +11,11 @@ from pathlib import Path
 from typing import List, Optional
 
 import typer
-from rich.markup import escape
 
-from . import cli_common
-from .cli_common import StopRequest, err_console, fail, stdout_console, warn
+from ._common import STATUS_STYLE, StopRequest, err_console, fail, stdout_console, warn
+from .sweep_progress import RichReporter
 
-console = cli_common.console   # each command makes its own (below)
+console = stdout_console()   # each command makes its own (below)
 
 
 def _init_consoles():
@@ -27,7 +26,7 @@ def _init_consoles():
 
 
 def _fmt_s(s) -> str:
-    from .report import format_seconds
+    from ..report.format import format_seconds
 
     return format_seconds(s)
 
@@ -36,96 +35,10 @@ def _fmt_n(x: float) -> str:
     return f"{x:.3g}" if x >= 1e4 else f"{x:g}"
 
 
-STATUS_STYLE = {"finished": "green", "failed": "red", "unstable": "red", "lost": "red",
-                "interrupted": "yellow", "pending": "dim", "running": "cyan"}
-
-
-class RichReporter:
-    """Progress over the whole sweep (weighted by each run's estimated cost): runs done, running,
-    failed, elapsed and ETA; one line per run that ends or is retried."""
-
-    def __init__(self, quiet: bool = False):
-        self.quiet = quiet
-        self.bar = None
-
-    def begin(self, todo, entries, executor):
-        from rich.progress import (BarColumn, Progress, TextColumn, TimeElapsedColumn,
-                                   TimeRemainingColumn)
-
-        self.total = len(entries)
-        self.done = sum(1 for e in entries if e["status"] == "finished")
-        self.failed = sum(1 for e in entries if e["status"] == "failed")
-        self.weight = {r["name"]: max(r["seconds"], 1e-3) for r in todo}
-        self.frac = {n: 0.0 for n in self.weight}
-        self.running: set[str] = set()
-        skipped = self.done
-        console.print(f"{len(todo)} run(s) to do, {skipped} finished already"
-                      + (f", {self.failed} cannot run" if self.failed else "")
-                      + f"; {executor.describe()}", highlight=False)
-        for e in entries:
-            if e["status"] == "failed":
-                console.print(f"[red]✗[/] {escape(e['name'])}: {escape(str(e['error']))}",
-                              highlight=False, soft_wrap=True, emoji=False)
-        if self.quiet or not todo:
-            return
-        self.bar = Progress(TextColumn("[bold]sweep"), BarColumn(),
-                            TextColumn("{task.fields[done]}/{task.fields[nruns]} done"),
-                            TextColumn("[cyan]{task.fields[running]} running"),
-                            TextColumn("[red]{task.fields[failed]} failed"),
-                            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                            console=console, transient=False)
-        self.task = self.bar.add_task("sweep", total=sum(self.weight.values()), done=self.done,
-                                      nruns=self.total, running=0, failed=self.failed)
-        self.bar.start()
-
-    def _refresh(self):
-        if self.bar is None:
-            return
-        done = sum(self.weight[n] * min(max(f, 0.0), 1.0) for n, f in self.frac.items())
-        self.bar.update(self.task, completed=done, done=self.done, running=len(self.running),
-                        failed=self.failed)
-
-    def _print(self, text: str):
-        (self.bar.console if self.bar is not None else console).print(text, highlight=False,
-                                                                      soft_wrap=True)
-
-    def event(self, kind, name, data):
-        if kind == "start":
-            self.running.add(name)
-        elif kind == "progress":
-            self.frac[name] = float(data.get("fraction") or 0.0)
-        elif kind == "retry":
-            self.running.discard(name)
-            self._print(f"[yellow]↻[/] {escape(name)}: {escape(str(data.get('reason')))}; retrying "
-                        f"(attempt {data.get('attempt')})")
-        elif kind == "done":
-            self.running.discard(name)
-            st = data.get("status")
-            if name in self.frac:
-                self.frac[name] = 1.0
-            if st == "finished":
-                self.done += 1
-                wall = data.get("wall_time")
-                extra = " (already finished)" if data.get("skipped") else \
-                    (f" in {_fmt_s(wall)}" if wall is not None else "")
-                self._print(f"[green]✓[/] {escape(name)} finished{extra}")
-            elif st in ("failed", "unstable", "lost"):
-                self.failed += 1
-                self._print(f"[red]✗[/] {escape(name)} {st}: {escape(str(data.get('error')))}")
-            else:
-                self._print(f"[yellow]•[/] {escape(name)} {st}: {escape(str(data.get('error') or ''))}")
-        self._refresh()
-
-    def end(self, result):
-        if self.bar is not None:
-            self._refresh()
-            self.bar.stop()
-
-
 def _executor(jobs, threads, scheduler, dask_local):
-    from .sweep.cores import available_cores
-    from .sweep.dask_executor import DaskExecutor
-    from .sweep.local_pool import LocalPool
+    from ..sweep.cores import available_cores
+    from ..sweep.dask_executor import DaskExecutor
+    from ..sweep.local_pool import LocalPool
 
     if threads is not None and threads < 0:
         fail(f"--threads {threads}: must be >= 0 (0: automatic)")
@@ -156,8 +69,8 @@ def _dry_run(sw, ex):
     from rich import box
     from rich.table import Table
 
-    from .sweep.cost import schedule_makespan
-    from .sweep.orchestrate import plan_sweep
+    from ..sweep.cost import schedule_makespan
+    from ..sweep.orchestrate import plan_sweep
 
     threads = ex.threads or 1
     rows = plan_sweep(sw, threads)
@@ -210,9 +123,9 @@ def _dry_run_json(sw, ex):
     state and cost estimate, and the totals."""
     import json
 
-    from .jsonsafe import clean
-    from .sweep.cost import schedule_makespan
-    from .sweep.orchestrate import plan_sweep
+    from ..jsonsafe import clean
+    from ..sweep.cost import schedule_makespan
+    from ..sweep.orchestrate import plan_sweep
 
     threads = ex.threads or 1
     rows = plan_sweep(sw, threads)
@@ -286,10 +199,10 @@ def sweep(
     records every run's parameters, status, error and wall time. Exit status 0 when all
     finished, 1 when some failed, 130 when stopped (rerun the same command to resume).
     """
-    from .case import CaseError
-    from .sweep.executor import ExecutorError
-    from .sweep.orchestrate import run_sweep
-    from .sweep.spec import load_sweep
+    from ..case import CaseError
+    from ..sweep.executor import ExecutorError
+    from ..sweep.orchestrate import run_sweep
+    from ..sweep.spec import load_sweep
 
     _init_consoles()
     if json_out and not dry_run:
@@ -308,13 +221,13 @@ def sweep(
         sw.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         fail(f"{sw.out}: cannot create ({exc.strerror or exc})")
-    reporter = RichReporter(quiet=quiet)
+    reporter = RichReporter(quiet=quiet, console=console)
     with StopRequest() as stop:
         try:
             ex.start()
         except ExecutorError as exc:
             fail(str(exc))
-        from .lock import RunDirLocked
+        from ..lock import RunDirLocked
 
         try:
             result = run_sweep(sw, ex, reporter=reporter, stop=stop)
@@ -339,57 +252,6 @@ def sweep(
         raise typer.Exit(1)
 
 
-def report(
-    sweep_dir: Path = typer.Argument(..., metavar="SWEEP_DIR", help="a sweep's output directory"),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="report directory "
-                                       "(default: SWEEP_DIR/report)"),
-    fit: str = typer.Option("ek_maxima", "--fit", help="decay fit for β: ek_maxima (docs/method.md "
-                            "§9.3 method 1) or em_ripple (method 2)"),
-    no_figures: bool = typer.Option(False, "--no-figures", help="table only"),
-    refresh: bool = typer.Option(False, "--refresh", help="recompute every run's summary"),
-):
-    """Markdown and self-contained HTML report of a sweep: run table, WC2 and RGK figures side by
-    side, convergence of the decay-rate error with H/dx."""
-    from rich import box
-    from rich.table import Table
-
-    from .report import TABLE_COLUMNS, ReportError, build_report, table_rows
-
-    _init_consoles()
-    if out is not None and out.exists() and not out.is_dir():
-        fail(f"--out {out}: exists and is not a directory")
-    try:
-        with console.status("analysing runs") as status:
-            rep = build_report(sweep_dir, out, fit=fit, figures=not no_figures,
-                               progress=lambda what: status.update(f"analysing {what}"),
-                               refresh=refresh)
-    except ReportError as exc:
-        fail(str(exc))
-    except OSError as exc:
-        fail(f"cannot write the report ({exc.strerror or exc})")
-    tab = Table(title=f"sweep report (β from the {fit} fit)", title_style="bold",
-                box=box.SIMPLE_HEAD)
-    short = {"viscous W_ν/E_m(0)": "W_ν", "numerical/E_m(0)": "numerical",
-             "vorticity noise N_ω": "N_ω", "particles": "N"}
-    keep = [i for i, c in enumerate(TABLE_COLUMNS) if c not in ("kernel", "Re", "H/dx", "dx/h")]
-    for i in keep:
-        col = TABLE_COLUMNS[i]
-        tab.add_column(short.get(col, col), justify="left" if i < 2 else "right", no_wrap=i == 0)
-    for r, row in zip(rep.rows, table_rows(rep.rows, fit)):
-        row[1] = f"[{STATUS_STYLE.get(r.status, '')}]{row[1]}[/]"
-        tab.add_row(*[row[i] for i in keep])
-    console.print(tab)
-    for s in rep.convergence:
-        if s["order"] is not None:
-            console.print(f"convergence {s['kernel']} Re {s['Re']:g} dx/h {s['dx_h']:.3g}: "
-                          f"|β/β_exact - 1| ~ (H/dx)^-{s['order']:.2f} over H/dx {s['H_dx']}",
-                          highlight=False)
-    console.print(f"markdown: {rep.markdown}", highlight=False, soft_wrap=True)
-    console.print(f"html: {rep.html} ({len(rep.figures)} figures embedded)", highlight=False,
-                  soft_wrap=True)
-
-
 def register(app: typer.Typer) -> None:
-    """Add `sweep` and `report` to the sphwave app."""
+    """Add `sweep` to the sphwave app."""
     app.command("sweep")(sweep)
-    app.command("report")(report)

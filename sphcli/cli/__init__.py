@@ -1,0 +1,47 @@
+"""The `sphwave` command line (typer): thin parsing and printing around the library.
+
+The composition root: the app, its --version, and one module per command family, each adding
+its commands with `register(app)`: run, analyze (energy, vorticity, rdf), kernels, export,
+sweep, report. What they share is `_common` (consoles, `fail`, `warn`, StopRequest, status
+colours). Nothing outside sphcli/cli imports the command line.
+"""
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Weakly-compressible SPH of the viscous standing wave (WC2 vs RGK kernels).")
+
+
+def _version(value: bool):
+    if value:
+        from .. import __version__
+
+        typer.echo(f"sphwave {__version__}")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="print sphwave's version and exit"),
+):
+    """sphwave: run cases and sweeps, analyse run files, export for ParaView."""
+
+
+def _register_commands():
+    from . import analyze, export, kernels, report, run, sweep
+
+    run.register(app)
+    analyze.register(app)
+    kernels.register(app)
+    export.register(app)
+    sweep.register(app)
+    report.register(app)
+
+
+_register_commands()
+
+
+def main():  # pragma: no cover
+    app()

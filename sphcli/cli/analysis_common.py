@@ -1,0 +1,147 @@
+"""What the post-processing commands (analyze, kernels, export) share: the stdout console,
+opening a run or failing with one line, choosing snapshots, the store lock, output folders,
+figure formats, number formatting and JSON output."""
+from __future__ import annotations
+
+import json
+import math
+from contextlib import nullcontext
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from ._common import fail, stdout_console
+
+console = stdout_console()   # tables never cut in a pipe or a file
+
+FIG_FORMATS = ("png", "pdf", "svg")
+
+
+def user_errors():
+    """Exception types that are the user's doing (bad path, not a run file, bad snapshot...)."""
+    from ..analysis import AnalysisError
+    from ..rundir.runfile import RunFileError
+
+    return (RunFileError, AnalysisError)
+
+
+# what h5py raises when run.h5 cannot take the stored analysis (read-only, full disk, or a
+# damaged /analysis group); the analysis result is still printed
+STORE_ERRORS = (OSError, ValueError, KeyError, TypeError, RuntimeError)
+
+
+def why(exc: BaseException) -> str:
+    text = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+    return text.strip().splitlines()[0][:200] if text.strip() else type(exc).__name__
+
+
+def open_run_or_fail(path: Path):
+    from ..rundir.runfile import open_run
+
+    try:
+        run = open_run(path)
+        run.case  # validate the embedded case now
+        return run
+    except user_errors() as exc:
+        fail(str(exc))
+
+
+def store_lock(run, what: str):
+    """The run directory's writer lock, held while an analysis stores its result in run.h5: with
+    another writer at work the command stops at once (one line `error:`, exit 2). A directory
+    that cannot be locked (a read-only run) gets none; the result is printed, not stored."""
+    from ..lock import RunDirLocked, run_dir_lock
+
+    try:
+        return run_dir_lock(run.dir, what).acquire()
+    except RunDirLocked as exc:
+        fail(str(exc))
+    except OSError:
+        return nullcontext()
+
+
+def check_format(fmt: str) -> str:
+    fmt = fmt.lower().lstrip(".")
+    if fmt not in FIG_FORMATS:
+        fail(f"--format {fmt}: choose one of {', '.join(FIG_FORMATS)}")
+    return fmt
+
+
+def out_dir_or_fail(out: Optional[Path], default: Path) -> Path:
+    d = Path(out) if out is not None else Path(default)
+    if d.exists() and not d.is_dir():
+        fail(f"--out {d}: exists and is not a directory")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"--out {d}: cannot create ({exc.strerror or exc})")
+    return d
+
+
+def select_snapshots(run, at: List[str]) -> list[int]:
+    """Snapshot indices for --at values: periods (e.g. 1, 2.5), 'last' or 'all'; default last."""
+    idx = run.snapshot_index()
+    if not idx:
+        fail(f"{run.file}: holds no readable snapshots" + unreadable_note(run))
+    if not at:
+        return [idx[-1][0]]
+    out: list[int] = []
+    for item in at:
+        for tok in str(item).replace(",", " ").split():
+            if tok == "all":
+                out.extend(i for i, _, _ in idx)
+            elif tok == "last":
+                out.append(idx[-1][0])
+            else:
+                try:
+                    periods = float(tok)
+                except ValueError:
+                    fail(f"--at {tok}: not a number of periods (or 'last', 'all')")
+                if not math.isfinite(periods):
+                    fail(f"--at {tok}: not a finite number of periods")
+                try:
+                    out.append(run.snapshot_at(periods))
+                except user_errors() as exc:
+                    fail(str(exc))
+    seen, uniq = set(), []
+    for i in out:
+        if i not in seen:
+            seen.add(i)
+            uniq.append(i)
+    return uniq
+
+
+def unreadable_note(run) -> str:
+    bad = run.unreadable_snapshots()
+    if not bad:
+        return ""
+    path, why = next(iter(bad.items()))
+    more = f" and {len(bad) - 1} more" if len(bad) > 1 else ""
+    return f" ({path} is unreadable: {why}{more})"
+
+
+def print_json(obj):
+    from ..jsonsafe import clean
+
+    typer.echo(json.dumps(clean(obj), indent=2))
+
+
+def fmt_value(x, fmt="{:.4f}"):
+    try:
+        return fmt.format(x) if x is not None and math.isfinite(x) else "-"
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def fmt_pct(x, digits=3):
+    return fmt_value(None if x is None else 100.0 * x, "{:+.%df} %%" % digits)
+
+
+def print_figures(paths):
+    for p in paths:
+        console.print(f"figure: {p}", highlight=False, soft_wrap=True)
+
+
+def short_name(run) -> str:
+    return run.dir.name or str(run.dir)
