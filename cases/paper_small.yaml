@@ -1,6 +1,6 @@
 # Laptop version of the paper's matrix (cases/paper.yaml): Re = 500 and 5000, both kernels,
 # H/dx = 25, 50, 100 at dx/h = 0.5 (the convergence series) and H/dx = 50 at dx/h = 0.222,
-# 5 periods. 16 runs; `--dry-run` estimates about 21 min on 2 cores (cost model in sphcli/sweep.py).
+# 5 periods. 16 runs; `--dry-run` estimates about 21 min on 2 cores (cost model in sphcli/sweep/cost.py).
 #   sphwave sweep cases/paper_small.yaml --jobs 2; sphwave report runs/paper_small
 # (the sweep exits 1 when a run goes unstable, as RGK at dx/h = 0.222 may: SPEC part 0)
 name: paper_small

@@ -363,7 +363,7 @@ def test_fuzzed_sweep_files_dry_run_gives_exit_2_and_one_error_line_or_a_plan(tm
     assert sum(c for (_k, o), c in counts.items() if o.startswith("rejected")) >= 100, counts
 
 
-# regressions of bugs found by this file's fuzzing (fixed in cli.py, cli_sweep.py, driver.py)
+# regressions of bugs found by this file's fuzzing (fixed in cli/run.py, cli/sweep.py, solver/driver.py)
 def test_a_still_tank_runs_to_the_end(tmp_path):
     res = invoke("run", SMOKE, "--out", tmp_path / "still", "-q", *TINY,
                  "--set", "physics.epsilon=0")

@@ -1,7 +1,7 @@
 """Post-processing of run files: energy decay and budget, vorticity, radial particle density,
 kernel properties and figures (docs/method.md §4, §7, §8, §9).
 
-Everything here reads only a run directory (`sphcli.runfile.open_run`) and never the solver's
+Everything here reads only a run directory (`sphcli.rundir.runfile.open_run`) and never the solver's
 memory. Modules:
 
 * `energy`     decay-rate fits (§9.3, both methods) and the energy budget (§9.2)
