@@ -94,6 +94,8 @@ LEGAL = {
     "c0_factor": [5, 10.0, 20], "eos": ["linear", "tait"], "tait_gamma": [1.5, 7.0],
     "kernel": list(KERNEL_NAMES), "H_dx": [8, 10, 50], "dx_h": [0.222, 0.25, 0.5, 1.0],
     "viscous_term": ["monaghan", "morris"], "density_diffusion": [0, 0.1, 1.0],
+    "viscous_eta2": [1e-4, 0.01], "shifting": [{"form": "none"}, {"form": "sun2017"},
+                                               {"form": "sun2017", "R": 0.0, "correct": False}],
     "ghost_hydrostatic": [True, False], "periods": [0.01, 1, 3.0], "cfl": [0.5, 1, 2.0],
     "energy_every": [1, 10], "snapshot_every": [0.005, 0.1, 0.5], "vtu": [True, False],
     "checkpoint_every_steps": [1, 2000], "checkpoint_every_minutes": [0.001, 10.0],

@@ -1,7 +1,8 @@
 """What a run directory holds for a case: `RunDirState` new, resume, finished or conflict.
 
-The decision a sweep makes for each of its runs (the dry run's plan, the worker before it
-starts), read from DIR/run.h5 and DIR/checkpoint.h5 only.
+The decision `sphwave run` (sphcli.solver.driver.prepare_run_dir) and a sweep (the dry run's
+plan, the worker before it starts) make for a run directory, read from DIR/run.h5 and
+DIR/checkpoint.h5 only.
 """
 from __future__ import annotations
 
@@ -22,6 +23,19 @@ class RunDirState(str, Enum):
     CONFLICT = "conflict"    # unreadable, or a run of another case: leave it alone
 
 
+def same_case(stored_yaml: str, case_yaml: str) -> bool:
+    """Whether two case texts are the same case: equal texts, or texts that validate to equal
+    cases (a run stored before a new option existed, with that option at its default)."""
+    if stored_yaml == case_yaml:
+        return True
+    from ..case import CaseError, case_from_yaml_text
+
+    try:
+        return case_from_yaml_text(stored_yaml) == case_from_yaml_text(case_yaml)
+    except CaseError:
+        return False
+
+
 def run_dir_state(run_dir: str | Path, case_yaml: str) -> tuple[RunDirState, str]:
     """(state, note) of `run_dir` for the case `case_yaml`; the note says why (or is '')."""
     from .runfile import RunFileError, open_run
@@ -33,7 +47,7 @@ def run_dir_state(run_dir: str | Path, case_yaml: str) -> tuple[RunDirState, str
         run = open_run(run_dir)
     except RunFileError as exc:
         return RunDirState.CONFLICT, str(exc)
-    if run.case_yaml != case_yaml:
+    if not same_case(run.case_yaml, case_yaml):
         return RunDirState.CONFLICT, (
             f"{run_dir}: holds a run of a different case (did the sweep file or its base "
             "change?); move that directory away to rerun it")

@@ -6,8 +6,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..rundir.layout import CHECKPOINT_FILE, RUN_FILE
+from ..rundir.layout import (CHECKPOINT_FILE, LAST_GOOD_INDEX, RUN_FILE, SNAPSHOT_DIR, VTU_DIR,
+                             XDMF_FILE)
 from ..rundir.runfile import RunFileError, open_run
+from ..rundir.state import RunDirState, run_dir_state
+from ..rundir.status import RunStatus
 from ..rundir.writer import RunWriter
 from .simulation import Simulation, UnstableRun
 
@@ -47,29 +50,26 @@ class RunSummary:
 
 
 def prepare_run_dir(run_dir: Path, case_yaml: str, resume: bool, overwrite: bool) -> str:
-    """Decide what to do with `run_dir`: 'new' or 'resume'. Refuses to clobber another run."""
+    """Decide what to do with `run_dir`: 'new' or 'resume' (the decision of
+    sphcli.rundir.state, which the sweep makes too). Refuses to clobber another run."""
     run_dir = Path(run_dir)
-    has_run = (run_dir / RUN_FILE).exists()
+    state, note = run_dir_state(run_dir, case_yaml)
     if resume:
-        if not has_run:
-            return "new"
-        run = open_run(run_dir)
-        if run.case_yaml != case_yaml:
-            raise RunDirectoryError(f"{run_dir}: holds a run of a different case; "
-                                    "use another --out or --overwrite")
-        if not (run_dir / CHECKPOINT_FILE).exists():
+        if state == RunDirState.CONFLICT:
+            raise RunDirectoryError(f"{note}; use another --out or --overwrite")
+        if state == RunDirState.NEW or not (run_dir / CHECKPOINT_FILE).exists():
             return "new"
         return "resume"
-    if has_run and not overwrite:
-        raise RunDirectoryError(f"{run_dir}: already holds a run; use --resume to continue it "
-                                "or --overwrite to replace it")
-    if has_run and overwrite:
+    if (run_dir / RUN_FILE).exists():
+        if not overwrite:
+            raise RunDirectoryError(f"{run_dir}: already holds a run; use --resume to continue "
+                                    "it or --overwrite to replace it")
         import shutil
 
-        for p in (run_dir / RUN_FILE, run_dir / CHECKPOINT_FILE, run_dir / "run.xdmf"):
-            p.unlink(missing_ok=True)
-        shutil.rmtree(run_dir / "snapshots", ignore_errors=True)
-        shutil.rmtree(run_dir / "vtu", ignore_errors=True)
+        for name in (RUN_FILE, CHECKPOINT_FILE, XDMF_FILE):
+            (run_dir / name).unlink(missing_ok=True)
+        shutil.rmtree(run_dir / SNAPSHOT_DIR, ignore_errors=True)
+        shutil.rmtree(run_dir / VTU_DIR, ignore_errors=True)
     return "new"
 
 
@@ -153,7 +153,7 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
             sim.check_health()
         except UnstableRun:
             _write_last_good(sim, writer)
-            writer.status = "unstable"
+            writer.status = RunStatus.UNSTABLE
             writer.flush()
             raise
         at_snapshot = hit and next_snap <= n_snap_total and abs(sim.t - next_snap * snap_dt) <= 1e-9 * T
@@ -171,12 +171,12 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
         if progress is not None:
             progress(sim, t_end)
         if stop and not at_end:
-            writer.status = "interrupted"
+            writer.status = RunStatus.INTERRUPTED
             writer.flush()
             raise RunInterrupted(f"interrupted at step {sim.step}, t = {sim.t / T:.4g} periods")
 
     wall = time.perf_counter() - t0
-    writer.status = "finished"
+    writer.status = RunStatus.FINISHED
     clustering = sim.clustering_index()
     writer.extra_attrs.update(wall_time=wall_before + wall, steps=sim.step,
                               clustering_index=clustering)
@@ -190,7 +190,7 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
 
 
 def _write_last_good(sim: Simulation, writer: RunWriter):
-    """Store the state at the start of the failed step as snapshot 999999 ('last good')."""
+    """Store the state at the start of the failed step as the last good snapshot."""
     from .eos import pressure_of_density
 
     n, b, c = sim.n, sim.base, sim.c
@@ -198,6 +198,6 @@ def _write_last_good(sim: Simulation, writer: RunWriter):
     fields = dict(x=b[0].copy(), y=b[1].copy(), u=b[2].copy(), v=b[3].copy(), rho=b[4].copy(),
                   p=p, m=sim.m[:n].copy())
     try:
-        writer.add_snapshot(999999, sim.t_prev, sim.step - 1, fields)
+        writer.add_snapshot(LAST_GOOD_INDEX, sim.t_prev, sim.step - 1, fields)
     except (OSError, RunFileError):
         pass
