@@ -98,6 +98,8 @@ class RichReporter:
             self.running.discard(name)
             self._print(f"[yellow]↻[/] {escape(name)}: {escape(str(data.get('reason')))}; retrying "
                         f"(attempt {data.get('attempt')})")
+        elif kind == "cluster":   # the batch jobs (sphcli.cluster): replaced, given back
+            self._print(f"[yellow]•[/] {escape(str(data.get('message')))}")
         elif kind == "done":
             self.running.discard(name)
             st = data.get("status")
@@ -122,11 +124,24 @@ class RichReporter:
             self.bar.stop()
 
 
-def _executor(jobs, threads, scheduler, dask_local):
+def _executor(jobs, threads, scheduler, dask_local, cluster=None, cluster_opts=(), sw=None):
     from .sweep import DaskExecutor, LocalPool, available_cores
 
     if threads is not None and threads < 0:
         fail(f"--threads {threads}: must be >= 0 (0: automatic)")
+    if cluster is not None or cluster_opts:      # a batch system through dask-jobqueue
+        from .cluster import ClusterOptionError, cluster_executor
+
+        for flag, v in (("--scheduler", scheduler), ("--dask-local", dask_local), ("--jobs", jobs)):
+            if v is not None and cluster is not None:
+                fail(f"--cluster and {flag} exclude each other; the batch jobs run the runs "
+                     "(at most --cluster-opt jobs=N at once)")
+        try:
+            if cluster is None:
+                raise ClusterOptionError("--cluster-opt goes with --cluster slurm|pbs")
+            return cluster_executor(cluster, list(cluster_opts), sw, threads=threads or 0)
+        except ClusterOptionError as exc:
+            fail(str(exc))
     if scheduler is not None and dask_local is not None:
         fail("--scheduler and --dask-local exclude each other; give one")
     if (scheduler is not None or dask_local is not None) and jobs is not None:
@@ -268,6 +283,12 @@ def sweep(
                                             "cluster, e.g. tcp://host:8786 (shared file system)"),
     dask_local: Optional[int] = typer.Option(None, "--dask-local", help="start a Dask LocalCluster "
                                              "of N one-thread workers"),
+    cluster: Optional[str] = typer.Option(None, "--cluster", help="run on a batch system through "
+                                          "dask-jobqueue: slurm or pbs (pip install "
+                                          "'sphwave[hpc]')"),
+    cluster_opt: List[str] = typer.Option([], "--cluster-opt", help="a job setting key=value: "
+                                          "queue, account, walltime, cores, memory, jobs, ... "
+                                          "(over the sweep file's cluster: section)"),
     set_: List[str] = typer.Option([], "--set", help="override a case key in every run, "
                                    "e.g. time.periods=1"),
     out: Optional[Path] = typer.Option(None, "--out", "-o", help="sweep output directory "
@@ -292,7 +313,7 @@ def sweep(
         sw = load_sweep(sweep_file, set_, out)
     except CaseError as exc:
         fail(str(exc))
-    ex = _executor(jobs, threads, scheduler, dask_local)
+    ex = _executor(jobs, threads, scheduler, dask_local, cluster, cluster_opt, sw)
     if dry_run:
         (_dry_run_json if json_out else _dry_run)(sw, ex)
         return

@@ -7,6 +7,8 @@ A sweep file (YAML)::
     name: re_kernel_study            # optional; default: the file's stem
     base: standing_wave.yaml         # a case file (relative to this file) or an inline mapping
     out: runs/re_kernel_study        # optional; default runs/<name> (relative to the working dir)
+    cluster: {queue: compute, cores: 16, memory: 32GB}   # optional; job settings of
+                                     #   `--cluster slurm|pbs` (sphcli.cluster)
     overrides:                       # optional; case keys set for every run
       time.periods: 5                #   (a mapping, or a list of "key=value" strings)
     axes:                            # cartesian product over these (in this order)
@@ -48,7 +50,7 @@ from .case import NAME_PATTERN, Case, CaseError, _parse_override, _parse_yaml, _
 from .jsonsafe import clean
 from .manifest import Manifest, run_name
 
-SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out")
+SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out", "cluster")
 ATTEMPTS_FILE = ".sweep_attempts.jsonl"   # one line per attempt at a run: token, host, pid, time
 LOG_FILE = "sweep.log"                    # a local-pool run's stdout/stderr
 ERROR_FILE = "sweep_error.log"            # traceback of an unexpected error in a run
@@ -95,6 +97,7 @@ class Sweep:
     source: Optional[str] = None    # the sweep file, when read from one
     base: Optional[str] = None      # the base case file, when given as a path
     overrides: list[str] = field(default_factory=list)
+    cluster: dict = field(default_factory=dict)   # the file's cluster: job settings (sphcli.cluster)
 
 
 def _suggest(key: Any, valid: Iterable[str]) -> str:
@@ -300,6 +303,9 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
     else:
         raise SweepError(f"{where}: out: {_show(out_raw)} is not allowed; must be a directory path")
 
+    from .cluster import validate_section
+
+    cluster = validate_section(d.get("cluster"), where)
     keys = [k for ks, _v in dims for k in ks]
     runs: list[RunSpec] = []
     names: dict[str, dict] = {}
@@ -322,7 +328,8 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
             raise SweepError(f"{where}: run {rname}: {exc}") from None
         runs.append(RunSpec(rname, params, case, case_to_yaml(case), out_dir / rname))
     return Sweep(name=name, out=out_dir, runs=runs, keys=keys, source=None, base=base_path,
-                 overrides=[f"{k}={json.dumps(clean(v))}" for k, v in file_over] + overrides)
+                 overrides=[f"{k}={json.dumps(clean(v))}" for k, v in file_over] + overrides,
+                 cluster=cluster)
 
 
 def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path | None = None) -> Sweep:
