@@ -273,12 +273,18 @@ class JobQueueExecutor(DaskExecutor):
 
         if not jobqueue_available():
             raise ExecutorError(f"--cluster {self.batch} needs dask-jobqueue; {INSTALL_HINT}")
+        import signal
+
+        held = signal.getsignal(signal.SIGINT)
         try:
             import dask
             import dask_jobqueue
             from distributed import Client
         except ImportError as exc:
             raise ExecutorError(f"--cluster {self.batch}: {exc}; {INSTALL_HINT}") from None
+        finally:   # dask_jobqueue.runner sets SIGINT to sys.exit() on import: keep the sweep's
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGINT, held)
         cls = dask_jobqueue.SLURMCluster if self.batch == "slurm" else dask_jobqueue.PBSCluster
         kw = cluster_kwargs(self.batch, self.opts, self.out_dir, self.sweep_name)
         Path(kw["log_directory"]).mkdir(parents=True, exist_ok=True)
