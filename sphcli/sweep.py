@@ -732,12 +732,18 @@ def _local_child(task: dict, conn):
             except (OSError, ValueError):
                 pass
 
+    parent = os.getppid()   # the sweep killed (kill -9, OOM): checkpoint and stop, as on SIGTERM
+
     try:
-        result = execute_run(task, should_stop=lambda: flag[0], progress=progress)
+        result = execute_run(task, should_stop=lambda: flag[0] or os.getppid() != parent,
+                             progress=progress)
     except BaseException as exc:  # pragma: no cover - execute_run catches what it can
         result = dict(name=task["name"], status="failed", error=_one_line(f"{type(exc).__name__}: {exc}"))
-    conn.send(("done", result))
-    conn.close()
+    try:
+        conn.send(("done", result))
+        conn.close()
+    except OSError:   # nobody is listening any more
+        pass
 
 
 def _dask_task(task: dict) -> dict:
