@@ -8,7 +8,7 @@ A sweep file (YAML)::
     base: standing_wave.yaml         # a case file (relative to this file) or an inline mapping
     out: runs/re_kernel_study        # optional; default runs/<name> (relative to the working dir)
     cluster: {queue: compute, cores: 16, memory: 32GB}   # optional; job settings of
-                                     #   `--cluster slurm|pbs` (sphcli.cluster)
+                                     #   `--cluster slurm|pbs` (sphcli.cluster_options)
     overrides:                       # optional; case keys set for every run
       time.periods: 5                #   (a mapping, or a list of "key=value" strings)
     axes:                            # cartesian product over these (in this order)
@@ -303,7 +303,7 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
     else:
         raise SweepError(f"{where}: out: {_show(out_raw)} is not allowed; must be a directory path")
 
-    from .cluster import validate_section
+    from .cluster_options import validate_section
 
     cluster = validate_section(d.get("cluster"), where)
     keys = [k for ks, _v in dims for k in ks]
@@ -919,6 +919,7 @@ class DaskExecutor:
                     else:
                         res = dict(name=name, status="failed", attempt=n,
                                    error=_one_line(f"{type(exc).__name__}: {exc}"))
+                f.release()   # its summary is here now: a worker lost later must not rerun it
                 on_event("done", name, res)
 
 

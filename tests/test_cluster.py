@@ -98,6 +98,13 @@ cluster: {{queue: long, cores: 8, memory: 16GB, walltime: "04:00:00", prologue: 
     assert "SLURM jobs of 8 core(s), 16GB, queue long" in doc["executor"]
 
 
+def test_the_retries_default_is_the_sweeps():
+    import sphcli.cluster_options as co
+    import sphcli.sweep as sweep
+
+    assert co.RETRIES == sweep.RETRIES
+
+
 def test_without_dask_jobqueue_the_error_says_how_to_install_it(tmp_path, monkeypatch):
     import sphcli.cluster as cluster
 
@@ -325,7 +332,9 @@ def test_a_preempted_job_its_run_resumes_from_the_checkpoint_on_a_new_job_bit_fo
     assert res.ok and e["status"] == "finished", e
     assert e["attempts"] == 2 and "lost" in e["retried"]
     assert e["resumed_from_step"] == killer.left_at          # from the checkpoint, not step 0
-    assert any(f"job {killer.job} ended" in ev and "replacement" in ev for ev in ex.events), ex.events
+    ended = [ev for ev in ex.events if " ended " in ev]
+    assert len(ended) == 1 and f"job {killer.job} ended" in ended[0] and "replacement" in ended[0], \
+        ex.events
     attempts = read_attempts(spec.run_dir)
     assert len(attempts) == 2 and attempts[0]["pid"] != attempts[1]["pid"]
     _no_job_left(fake_batch)
