@@ -66,6 +66,8 @@ class RichReporter:
             self.running.discard(name)
             self._print(f"[yellow]↻[/] {escape(name)}: {escape(str(data.get('reason')))}; retrying "
                         f"(attempt {data.get('attempt')})")
+        elif kind == "cluster":   # the batch jobs (sphcli.sweep.cluster): replaced, given back
+            self._print(f"[yellow]•[/] {escape(str(data.get('message')))}")
         elif kind == "done":
             self.running.discard(name)
             st = data.get("status")

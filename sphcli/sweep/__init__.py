@@ -8,6 +8,8 @@
 * `executor`        what every executor shares: the contract, retries, ExecutorError
 * `local_pool`      `LocalPool`: spawned processes on this host
 * `dask_executor`   `DaskExecutor`: Dask distributed (an existing scheduler or a LocalCluster)
+* `cluster_options` the job settings of `--cluster slurm|pbs` (`--cluster-opt`, `cluster:`)
+* `cluster`         `JobQueueExecutor`: Dask workers in SLURM/PBS jobs (dask-jobqueue)
 * `orchestrate`     `plan_sweep`, `run_sweep`: the run-directory states, the manifest, events
 
 The run directory names and the manifest OUT/sweep.json are sphcli.rundir's (the report reads

@@ -183,4 +183,5 @@ class DaskExecutor:
                     else:
                         res = dict(name=name, status=SweepRunStatus.FAILED, attempt=n,
                                    error=one_line(f"{type(exc).__name__}: {exc}"))
+                f.release()   # its summary is here now: a worker lost later must not rerun it
                 on_event("done", name, res)

@@ -19,7 +19,7 @@ from ..case import NAME_PATTERN, Case, CaseError, case_from_dict, case_to_yaml, 
 from ..jsonsafe import clean
 from ..rundir.naming import run_name
 
-SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out")
+SWEEP_KEYS = ("name", "base", "axes", "zip", "overrides", "out", "cluster")
 MAX_RUNS = 10000
 
 
@@ -49,6 +49,7 @@ class Sweep:
     source: Optional[str] = None    # the sweep file, when read from one
     base: Optional[str] = None      # the base case file, when given as a path
     overrides: list[str] = field(default_factory=list)
+    cluster: dict = field(default_factory=dict)   # the file's cluster: job settings (sweep.cluster)
 
 
 def _suggest(key: Any, valid: Iterable[str]) -> str:
@@ -254,6 +255,9 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
     else:
         raise SweepError(f"{where}: out: {show(out_raw)} is not allowed; must be a directory path")
 
+    from .cluster_options import validate_section
+
+    cluster = validate_section(d.get("cluster"), where)
     keys = [k for ks, _v in dims for k in ks]
     runs: list[RunSpec] = []
     names: dict[str, dict] = {}
@@ -276,7 +280,8 @@ def sweep_from_dict(d: Any, where: str = "<sweep>", base_dir: str | Path = ".",
             raise SweepError(f"{where}: run {rname}: {exc}") from None
         runs.append(RunSpec(rname, params, case, case_to_yaml(case), out_dir / rname))
     return Sweep(name=name, out=out_dir, runs=runs, keys=keys, source=None, base=base_path,
-                 overrides=[f"{k}={json.dumps(clean(v))}" for k, v in file_over] + overrides)
+                 overrides=[f"{k}={json.dumps(clean(v))}" for k, v in file_over] + overrides,
+                 cluster=cluster)
 
 
 def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path | None = None) -> Sweep:
