@@ -173,3 +173,17 @@ def test_the_default_schemes_do_not_warn(tmp_path):
                                    "discretization.shifting={form: sun2017}", "--set",
                                    "discretization.density_diffusion={form: antuono, delta: 0.1}"])
     assert res.exit_code == 0 and "warning" not in res.output.lower(), res.output
+
+
+def test_analyze_energy_prints_the_shifting_work(tmp_path):
+    out = tmp_path / "r"
+    res = CliRunner().invoke(app, ["run", "cases/smoke.yaml", "--out", str(out), "--quiet",
+                                   "--set", "discretization.shifting={form: sun2017}"])
+    assert res.exit_code == 0, res.output
+    res = CliRunner().invoke(app, ["analyze", "energy", str(out)], env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    header = next(ln for ln in res.output.splitlines() if "W_shift" in ln and "W_diff" in ln)
+    row = next(ln for ln in res.output.splitlines()
+               if ln.strip().startswith("r ") and "%" in ln and ln.count("%") >= 6)
+    cols = header.split().index("W_shift")
+    assert row.split()[cols] not in ("+0.000%", "-0.000%"), row

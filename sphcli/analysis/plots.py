@@ -138,8 +138,8 @@ def plot_energy_budget(runs, budgets, path) -> Path:
             a2.plot(b["t"] * ts, 100.0 * b["Wdiff"] / em0, "-.", lw=1.0, color=col,
                     label=lab + r": $W_{diff}$")
         if np.any(b["Wshift"] != 0):
-            a2.plot(b["t"] * ts, 100.0 * b["Wshift"] / em0, (0, (5, 1, 1, 1)), lw=1.0, color=col,
-                    label=lab + r": $W_{shift}$")
+            a2.plot(b["t"] * ts, 100.0 * b["Wshift"] / em0, linestyle=(0, (5, 1, 1, 1)), lw=1.0,
+                    color=col, label=lab + r": $W_{shift}$")
         a2.plot(b["t"] * ts, 100.0 * b["rest"] / em0, ":", lw=1.2, color=col,
                 label=lab + ": time integration")
     a1.set_ylabel(r"energy change $/\,E_m(0)$")

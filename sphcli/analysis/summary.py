@@ -16,12 +16,30 @@ from ..atomic import write_json_atomically
 from ..jsonsafe import clean
 from ..rundir.layout import SUMMARY_FILE
 
-SUMMARY_VERSION = 2   # 2: wall work, time-integration rest, per-period beta, arrangement history
+SUMMARY_VERSION = 3   # 2: wall work, time-integration rest, per-period beta, arrangement history
+                      # 3: scheme, diffusion and shifting works, E_k(end)/E_k(0), cost per period
 FITS = ("ek_maxima", "em_ripple")
 METRIC_KEYS = ("beta_over_lighthill", "beta_over_exact", "Re_eff", "fits", "dEm_frac", "Wnu_frac",
                "numerical_frac", "viscous_share", "noise_index", "clustering", "snapshot_periods",
                "Wwall_frac", "time_integration_frac", "period_drift", "per_period", "q_min_min",
-               "clustering_max", "rdf_peak", "inner_share")
+               "clustering_max", "rdf_peak", "inner_share", "Wdiff_frac", "Wshift_frac",
+               "ek_ratio", "ek_ratio_exact", "seconds_per_period")
+
+
+def scheme_label(case) -> str:
+    """The scheme options of a case in a few words ('plain' when all are off or default):
+    density diffusion, particle shifting, viscous term and eta^2 (docs/method.md §5)."""
+    d = case.discretization
+    parts = []
+    if case.diffusion_delta > 0:
+        parts.append(f"{case.diffusion_form} δ{case.diffusion_delta:g}")
+    if d.shifting.form != "none":
+        parts.append(f"shifting {d.shifting.form}")
+    if d.viscous_term != "monaghan":
+        parts.append(d.viscous_term)
+    if d.viscous_eta2 != 0.01:
+        parts.append(f"η² {d.viscous_eta2:g} h²")
+    return " + ".join(parts) or "plain"
 
 
 def regular_snapshots(run) -> list[tuple[int, float, int]]:
@@ -49,7 +67,9 @@ def run_summary(run_dir: str | Path) -> dict:
         Re=p.Re, H_dx=d.H_dx, dx_h=d.dx_h, epsilon=p.epsilon, n_fluid=case.n_fluid,
         steps=a.get("steps"), wall_time=a.get("wall_time"), periods=case.time.periods,
         periods_run=float(t[-1] / case.period) if t is not None and len(t) else None,
-        notes=[])
+        scheme=scheme_label(case), notes=[])
+    if out["wall_time"] and out["periods_run"]:
+        out["seconds_per_period"] = float(out["wall_time"]) / out["periods_run"]
     for k in METRIC_KEYS:
         out.setdefault(k, None)
     try:
@@ -62,8 +82,13 @@ def run_summary(run_dir: str | Path) -> dict:
             out[k] = e["ek_maxima"].get(k)
         out["beta_lighthill"], out["beta_exact"] = e.get("beta_lighthill"), e.get("beta_exact")
         for k in ("dEm_frac", "Wnu_frac", "numerical_frac", "viscous_share", "Wwall_frac",
-                  "time_integration_frac"):
+                  "time_integration_frac", "Wdiff_frac", "Wshift_frac"):
             out[k] = e["budget"].get(k)
+        out["ek_ratio"] = e.get("Ek_final_ratio")
+        from .. import theory
+
+        out["ek_ratio_exact"] = float(theory.exact_ek_ratio(
+            float(t[-1]), p.Re, p.epsilon, p.H, p.g, case.L))
         out["period_drift"] = e.get("period_drift")
         out["per_period"] = [q.get("ek_maxima_over_exact") for q in e.get("per_period", [])]
         qm = np.asarray(run.energy.get("q_min", []), dtype=float)

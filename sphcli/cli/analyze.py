@@ -119,7 +119,7 @@ def energy(
     btab = Table(title="Energy budget at the last output, fractions of E_m(0) "
                        "(docs/method.md §9.2)", title_style="bold", box=box.SIMPLE_HEAD,
                  padding=(0, 1, 0, 0), pad_edge=False)
-    for col in ("run", "ΔE_m", "W_ν", "W_wall", "W_diff", "time int.", "non-visc.",
+    for col in ("run", "ΔE_m", "W_ν", "W_wall", "W_diff", "W_shift", "time int.", "non-visc.",
                 "W_ν/ΔE_m"):
         btab.add_column(col, justify="right" if col != "run" else "left", no_wrap=col != "run",
                         min_width=8 if col == "run" else None, overflow="fold")
@@ -127,12 +127,13 @@ def energy(
         b = r["budget"]
         btab.add_row(Path(r["run"]).name,
                      *(fmt_value(100.0 * b[k], "{:+.3f}%") for k in (
-                         "dEm_frac", "Wnu_frac", "Wwall_frac", "Wdiff_frac",
+                         "dEm_frac", "Wnu_frac", "Wwall_frac", "Wdiff_frac", "Wshift_frac",
                          "time_integration_frac", "numerical_frac")),
                      fmt_value(b["viscous_share"], "{:.4f}"))
     console.print(btab)
-    console.print("ΔE_m = E_m - E_m(0); W: works of the viscous term, the walls (ghost pairs) and "
-                  "the density diffusion; time int.: the rest; non-visc. = ΔE_m - W_ν",
+    console.print("ΔE_m = E_m - E_m(0); W: works of the viscous term, the walls (ghost pairs), "
+                  "the density diffusion and the particle shifting; time int.: the rest; "
+                  "non-visc. = ΔE_m - W_ν",
                   highlight=False)
     print_figures(figures)
 

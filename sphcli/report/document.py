@@ -78,7 +78,8 @@ class ReportDocument:
     legend: str
     pairs: list[PairSection]
     convergence_figure: Optional[Path]
-    convergence: list[dict]      # kernel, Re, dx_h, H_dx, error, order: display strings
+    convergence: list[dict]      # kernel, scheme, Re, dx_h, H_dx, ratio, error, order,
+                                 # extrapolated: display strings
     order_fitted: bool
     notes: list[str]
 
@@ -118,6 +119,14 @@ def render(doc: ReportDocument, template: str, out_dir: Path) -> str:
     return text[:-1] if text.endswith("\n") else text
 
 
+def _extrapolated(ex: Optional[dict]) -> str:
+    """'1.0012 ± 0.0034 (order 1.2 observed | assumed)' or '-'."""
+    if not ex:
+        return "-"
+    how = "observed" if ex["observed"] else "assumed"
+    return f"{ex['value']:.4f} ± {ex['uncertainty']:.4f} (order {ex['order']:.2f} {how})"
+
+
 def document(manifest: dict, rows: list[Row], sweep_dir: Path, fit: str, pairs: list[dict],
              conv: list[dict], conv_fig: Optional[Path], notes: list[str]) -> ReportDocument:
     """The report's document model from what `build_report` collected and drew."""
@@ -139,10 +148,13 @@ def document(manifest: dict, rows: list[Row], sweep_dir: Path, fit: str, pairs: 
                            energy=pf["energy"], vorticity=pf["vorticity"], rdf=pf["rdf"])
                for pf in pairs],
         convergence_figure=conv_fig,
-        convergence=[dict(kernel=kernel_label(s["kernel"]), Re=fmt_re(s["Re"]),
-                          dx_h=f"{s['dx_h']:.3g}", H_dx=", ".join(map(str, s["H_dx"])),
+        convergence=[dict(kernel=kernel_label(s["kernel"]), scheme=str(s.get("scheme", "plain")),
+                          Re=fmt_re(s["Re"]), dx_h=f"{s['dx_h']:.3g}",
+                          H_dx=", ".join(map(str, s["H_dx"])),
+                          ratio=", ".join(f"{v:.4f}" for v in s["ratio"]),
                           error=", ".join(f"{e:.3g}" for e in s["error"]),
-                          order=fmt_value(s["order"], "{:.2f}")) for s in conv],
+                          order=fmt_value(s["order"], "{:.2f}"),
+                          extrapolated=_extrapolated(s.get("extrapolated"))) for s in conv],
         order_fitted=any(len(s["H_dx"]) >= 2 for s in conv),
         notes=list(notes))
 

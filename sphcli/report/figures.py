@@ -128,8 +128,10 @@ def pair_figures(title: str, tag: str, rows: list[Row], fig_dir: Path) -> dict:
 
 
 def plot_convergence(series: list[dict], path: Path, fit: str) -> Optional[Path]:
-    """Log-log |β/β_exact - 1| against H/dx, one line per (kernel, Re, dx/h), fitted order in the legend."""
-    usable = [s for s in series if len(s["H_dx"]) >= 2]
+    """Log-log |β/β_exact - 1| against H/dx, one line per scheme (kernel, Re, dx/h, options),
+    fitted order in the legend."""
+    usable = [s for s in series if len(s["H_dx"]) >= 2 and s["order"] is not None
+              and min(s["error"]) > 0]
     if not usable:
         return None
     import numpy as np
@@ -138,7 +140,8 @@ def plot_convergence(series: list[dict], path: Path, fit: str) -> Optional[Path]
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     markers = "osD^vP*X"
     for n, s in enumerate(usable):
-        lab = (f"{kernel_label(s['kernel'])}, Re {fmt_re(s['Re'])}, dx/h {s['dx_h']:.3g}: "
+        scheme = "" if s.get("scheme", "plain") == "plain" else f", {s['scheme']}"
+        lab = (f"{kernel_label(s['kernel'])}{scheme}, Re {fmt_re(s['Re'])}, dx/h {s['dx_h']:.3g}: "
                f"order {s['order']:.2f}")
         line, = ax.loglog(s["H_dx"], s["error"], marker=markers[n % len(markers)], lw=1.2, label=lab)
         h = np.array(s["H_dx"], dtype=float)

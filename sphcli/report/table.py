@@ -5,10 +5,12 @@ from .collect import Row
 from .format import fmt_pct, fmt_re, fmt_value, format_seconds, kernel_label
 
 
-TABLE_COLUMNS = ("run", "status", "kernel", "Re", "H/dx", "dx/h", "particles", "β/β_L", "β/β_exact",
-                 "Re_eff", "viscous W_ν/E_m(0)", "numerical/E_m(0)", "walls W_wall/E_m(0)",
-                 "β drift per period", "vorticity noise N_ω", "clustering", "first rdf peak",
-                 "min q_min", "max clustering", "wall time")
+TABLE_COLUMNS = ("run", "status", "kernel", "scheme", "Re", "H/dx", "dx/h", "particles", "β/β_L",
+                 "β/β_exact", "Re_eff", "E_k(end)/E_k(0) (exact)", "viscous W_ν/E_m(0)",
+                 "numerical/E_m(0)", "walls W_wall/E_m(0)", "diffusion W_diff/E_m(0)",
+                 "shifting W_shift/E_m(0)", "β drift per period", "vorticity noise N_ω",
+                 "clustering", "first rdf peak", "min q_min", "max clustering", "wall time",
+                 "per period")
 
 
 def table_rows(rows: list[Row], fit: str) -> list[list[str]]:
@@ -17,27 +19,40 @@ def table_rows(rows: list[Row], fit: str) -> list[list[str]]:
         dxh = r.get("dx_h")
         out.append([
             r.name, r.status, kernel_label(r.get("kernel")) if r.get("kernel") else "-",
-            fmt_re(r.get("Re")), str(r.get("H_dx", "-")), fmt_value(dxh, "{:.3g}"),
+            str(r.get("scheme", "-")), fmt_re(r.get("Re")), str(r.get("H_dx", "-")), fmt_value(dxh, "{:.3g}"),
             str(r.get("n_fluid", "-")),
             fmt_value(r.metric("beta_over_lighthill", fit)), fmt_value(r.metric("beta_over_exact", fit)),
-            fmt_value(r.metric("Re_eff", fit), "{:.1f}"), fmt_pct(r.metric("Wnu_frac", fit)),
+            fmt_value(r.metric("Re_eff", fit), "{:.1f}"), _ek_ratio(r),
+            fmt_pct(r.metric("Wnu_frac", fit)),
             fmt_pct(r.metric("numerical_frac", fit)), fmt_pct(r.get("Wwall_frac")),
+            fmt_pct(r.get("Wdiff_frac")), fmt_pct(r.get("Wshift_frac")),
             fmt_pct(r.get("period_drift")), fmt_value(r.metric("noise_index", fit), "{:.3e}"),
             fmt_value(r.metric("clustering", fit), "{:.3e}"), fmt_value(r.get("rdf_peak"), "{:.1f}"),
             fmt_value(r.get("q_min_min"), "{:.3f}"), fmt_value(r.get("clustering_max"), "{:.3e}"),
-            format_seconds(r.wall_time)])
+            format_seconds(r.wall_time), format_seconds(r.get("seconds_per_period"))])
     return out
+
+
+def _ek_ratio(r: Row) -> str:
+    got, exact = r.get("ek_ratio"), r.get("ek_ratio_exact")
+    if got is None:
+        return "-"
+    return fmt_value(got) + (f" ({fmt_value(exact)})" if exact is not None else "")
 
 
 FIT_TEXT = {"ek_maxima": "least squares of ln E_k at its maxima t ≈ nT/2 (docs/method.md §9.3 method 1)",
             "em_ripple": "ln E_m on t > T with the ripple model (docs/method.md §9.3 method 2)"}
 
 LEGEND = ("β/β_L, β/β_exact: fitted decay rate over Lighthill's and over the exact linear one "
-          "(docs/method.md §3); Re_eff = H sqrt(gH) / (β / 4k²); viscous W_ν, numerical "
-          "(= E_m - E_m(0) - W_ν) and walls W_wall (the part of it the ghost walls did): the "
+          "(docs/method.md §3); Re_eff = H sqrt(gH) / (β / 4k²); scheme: the density diffusion, "
+          "particle shifting and viscous options (method.md §5); E_k(end)/E_k(0): at the last "
+          "output, the exact linear solution's in brackets; viscous W_ν, numerical "
+          "(= E_m - E_m(0) - W_ν), and the parts of it done by the walls W_wall, the density "
+          "diffusion W_diff and the particle shifting W_shift: the "
           "energy budget at the last output, as fractions of E_m(0) (method.md §9.2); β drift: the "
           "largest change of the per-period β from the first period's (method.md §9.3); N_ω: rms "
           "vorticity below the viscous surface layer over k u_rms, clustering: share of the "
           "pairs within 2h closer than dx/2, and the first rdf peak (lattice: the value at t = 0), "
           "all at the last snapshot (t/T in the notes where it is not the end); min q_min and max "
-          "clustering: over the whole run's history (method.md §8.2).")
+          "clustering: over the whole run's history (method.md §8.2); per period: wall time per "
+          "wave period.")
