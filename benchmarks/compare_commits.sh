@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Same-run throughput of two checkouts, alternating: OLD and NEW are directories holding a
+# checkout of this repository (e.g. made with `git worktree add --detach DIR COMMIT`).
+#   bash benchmarks/compare_commits.sh OLD NEW [rounds] [throughput.py options...]
+# Prints each round's particle-evaluations/s of both and the median ratio NEW/OLD per set-up.
+set -euo pipefail
+old=$(cd "$1" && pwd); new=$(cd "$2" && pwd); rounds=${3:-5}; shift 3 || shift $#
+opts=("$@"); [ ${#opts[@]} -eq 0 ] && opts=(--H-dx 50 100 --dx-h 0.5 --threads 2 --repeats 3)
+py=${PYTHON:-python3}
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+for r in $(seq "$rounds"); do
+  for side in old new; do
+    dir=$old; [ "$side" = new ] && dir=$new
+    (cd "$dir" && PYTHONPATH="$dir" "$py" benchmarks/throughput.py "${opts[@]}") > "$tmp/$side.$r.md"
+  done
+done
+"$py" - "$tmp" "$rounds" <<'PY'
+import re, statistics, sys
+from pathlib import Path
+tmp, rounds = Path(sys.argv[1]), int(sys.argv[2])
+def rates(path):
+    out = {}
+    for line in path.read_text().splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) > 5 and re.fullmatch(r"\d+", cells[0] or "") :
+            out[(cells[0], cells[1], cells[2])] = float(cells[5].replace(" ", ""))
+    return out
+runs = [(rates(tmp / f"old.{r}.md"), rates(tmp / f"new.{r}.md")) for r in range(1, rounds + 1)]
+print("| H/dx | dx/h | threads | old evaluations/s (median) | new (median) | new/old per round | median ratio |")
+print("|---|---|---|---|---|---|---|")
+for key in runs[0][0]:
+    o = [a[key] for a, _ in runs]; n = [b[key] for _, b in runs]
+    ratios = [b / a for a, b in zip(o, n)]
+    print(f"| {' | '.join(key)} | {statistics.median(o):.3g} | {statistics.median(n):.3g} | "
+          f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
+PY
