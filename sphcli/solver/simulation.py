@@ -78,6 +78,7 @@ class Simulation:
             self.bounds = np.zeros(chunks + 1, np.int64)
             self.offsets = np.zeros(chunks + 1, np.int64)
             self.buf = np.zeros((0, (5 if self.antuono else 4) if self.c.delta > 0.0 else 3))
+            self.scratch = np.zeros((chunks, 5, 0))  # per chunk: one list's pair terms (rhs.py)
         else:
             self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
@@ -153,6 +154,9 @@ class Simulation:
             cols = self.buf.shape[1]
             self.buf = None
             self.buf = np.zeros((int(1.05 * self.offsets[-1]) + 64, cols))
+        longest = int(np.diff(self.nbr_start).max()) if self.n else 0
+        if self.scratch.shape[0] != chunks or self.scratch.shape[2] < longest:
+            self.scratch = np.zeros((chunks, 5, longest + 16))
 
     def _grow_ghosts(self):
         n, extra = self.n, self.parent.size
@@ -188,7 +192,8 @@ class Simulation:
             self._density_gradients()
         args = (F, n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.du, self.dv)
         if self.symmetric:
-            out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk)
+            out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk,
+                                self.scratch)
         else:
             out = gather_rhs(*args, self.power_work)
         self.pairs = int(out[0])
