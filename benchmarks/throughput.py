@@ -1,7 +1,10 @@
 """Solver throughput: particle-evaluations/s, particle-steps/s and pair interactions/s.
 
 One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
-included) over one fluid particle; RK4 does four per step. Prints a Markdown table; each figure
+included) over one fluid particle; RK4 does four per step. "One period" and "periods/hour" follow
+from the measured evaluations/s and the steps per wave period at the default time step (the
+case's period over the stable dt at the timed state): they are derived from short timings, not
+from timing whole periods. Prints a Markdown table; each figure
 is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
 in turns (round-robin), so that the shared machine's noise hits them alike and their ratios hold.
 
@@ -58,7 +61,8 @@ class Config:
         return dict(H_dx=self.H_dx, dx_h=self.dx_h, threads=self.threads, n=sim.n,
                     neighbours=sim.pairs / sim.n, evals=evals, steps=evals / 4.0,
                     pairs=statistics.median(self.pair_rates),
-                    period_s=steps_per_period * 4.0 * sim.n / evals)
+                    period_s=steps_per_period * 4.0 * sim.n / evals,
+                    periods_per_hour=3600.0 * evals / (steps_per_period * 4.0 * sim.n))
 
 
 def main():
@@ -84,13 +88,13 @@ def main():
         for cfg in configs:
             cfg.time_once()
     print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
-          "particle-steps/s | pair interactions/s | one period (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "particle-steps/s | pair interactions/s | one period (s) | periods/hour |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     results = [cfg.result() for cfg in configs]
     for r in results:
         print(f"| {r['H_dx']} | {r['dx_h']} | {r['threads']} | {r['n']} | {r['neighbours']:.1f} | "
               f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
-              f"{r['period_s']:.3g} |", flush=True)
+              f"{r['period_s']:.3g} | {r['periods_per_hour']:.3g} |", flush=True)
     print_summaries(results)
 
 

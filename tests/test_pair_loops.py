@@ -116,3 +116,28 @@ def test_every_kernel_gives_the_same_trajectories_through_both_pair_loops_in_thr
     fast, plain = run_both({"discretization.kernel": kernel}, chunks=3)
     assert fast.bounds.size - 1 == 3 and np.diff(fast.bounds).min() > 0
     assert_same(fast, plain)
+
+
+@pytest.mark.parametrize("viscous", ["monaghan", "morris"])
+@pytest.mark.parametrize("chunks", [1, 3])
+def test_vectorised_path_is_bit_identical(viscous, chunks):
+    """The symmetric loop's vectorised path (Wendland C2, no density diffusion) gives the scalar
+    loop's sums bit for bit: same expressions, same order (issue 12)."""
+    from sphcli.solver import rhs
+
+    sim = Simulation(case({"discretization.viscous_term": viscous}))
+    force_chunks(sim, chunks)
+    for _ in range(5):
+        sim.advance(sim.stable_dt())
+    assert rhs.vectorised_pair_loop(sim.pc)
+    assert sim.n_ghost > 0
+    out = {}
+    for vec in (True, False):
+        buf, pw = np.zeros_like(sim.buf), np.zeros_like(sim.power_chunk)
+        pairs = rhs._accumulate_pairs_once(sim.F, sim.n, sim.nbr_start, sim.nbr,
+                                           sim.pc._replace(vectorise=vec), sim.GR, sim.bounds,
+                                           sim.offsets, buf, pw, sim.scratch)
+        out[vec] = pairs, buf, pw
+    assert out[True][0] == out[False][0] > 0
+    np.testing.assert_array_equal(out[True][1], out[False][1])
+    np.testing.assert_array_equal(out[True][2], out[False][2])

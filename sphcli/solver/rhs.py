@@ -50,6 +50,7 @@ class PairConstants(NamedTuple):
     eta2: float         # viscous regularisation eta^2 (absolute)
     delta: float        # density diffusion coefficient (0: none), docs/method.md §5.2
     diffusion: int      # DIFF_MOLTENI | DIFF_ANTUONO
+    vectorise: bool     # let the symmetric loop take its vectorised path where it has one
 
 
 def pair_constants(c) -> PairConstants:
@@ -57,7 +58,7 @@ def pair_constants(c) -> PairConstants:
     kvisc = (2.0 if c.viscous_term == VISC_MORRIS else K_MONAGHAN) * c.nu * c.rho0
     return PairConstants(kid=c.kid, h=c.h, sigma_h4=c.sigma_h4, c0=c.c0, g=c.g, kvisc=kvisc,
                          viscous_term=c.viscous_term, eta2=c.eta2, delta=c.delta,
-                         diffusion=c.diffusion)
+                         diffusion=c.diffusion, vectorise=True)
 
 
 @nb.njit(cache=True)
@@ -145,8 +146,9 @@ def gather_rhs(F, n, nbr_start, nbr, pc, GR, drho, du, dv, power):
 @nb.njit(cache=True, inline="always")
 def vectorised_pair_loop(pc):
     """Whether the symmetric loop takes the vectorised path (`_pairs_of_vectorised`): Wendland
-    C2 without density diffusion (the default case); every other setting takes the scalar loop."""
-    return pc.kid == WENDLAND_C2 and pc.delta == 0.0
+    C2 without density diffusion (the default case), either viscous term; every other setting
+    takes the scalar loop (as does pc.vectorise = False, for the tests' comparison)."""
+    return pc.vectorise and pc.kid == WENDLAND_C2 and pc.delta == 0.0
 
 
 @nb.njit(cache=True, inline="always")
