@@ -3,6 +3,8 @@
 # checkout of this repository (e.g. made with `git worktree add --detach DIR COMMIT`).
 #   bash benchmarks/compare_commits.sh OLD NEW [rounds] [throughput.py options...]
 # Prints each round's particle-evaluations/s of both and the median ratio NEW/OLD per set-up.
+# Both sides run NEW's benchmarks/throughput.py (so its options, e.g. --cpu-time, apply to both)
+# on their own sphcli (PYTHONPATH).
 set -euo pipefail
 old=$(cd "$1" && pwd); new=$(cd "$2" && pwd); rounds=${3:-5}; shift 3 || shift $#
 opts=("$@"); [ ${#opts[@]} -eq 0 ] && opts=(--H-dx 50 100 --dx-h 0.5 --threads 2 --repeats 3)
@@ -11,7 +13,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$rounds"); do
   for side in old new; do
     dir=$old; [ "$side" = new ] && dir=$new
-    (cd "$dir" && PYTHONPATH="$dir" "$py" benchmarks/throughput.py "${opts[@]}") > "$tmp/$side.$r.md"
+    (cd "$dir" && PYTHONPATH="$dir" "$py" "$new/benchmarks/throughput.py" "${opts[@]}") > "$tmp/$side.$r.md"
   done
 done
 "$py" - "$tmp" "$rounds" <<'PY'

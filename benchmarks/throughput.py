@@ -24,6 +24,9 @@ from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
 
+CLOCK = time.perf_counter     # --cpu-time: time.process_time
+
+
 class Config:
     """One (H/dx, dx/h, threads) set-up, warmed up, timed in turns with the others."""
 
@@ -45,12 +48,12 @@ class Config:
     def time_once(self):
         sim = self.sim
         numba.set_num_threads(self.threads)
-        ev0, t0 = sim.rhs_evaluations, time.perf_counter()
+        ev0, t0 = sim.rhs_evaluations, CLOCK()
         pairs = 0.0
         for _ in range(self.steps):
             sim.advance(sim.stable_dt())
             pairs += 4.0 * sim.pairs
-        wall = time.perf_counter() - t0
+        wall = CLOCK() - t0
         self.rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
         self.pair_rates.append(pairs / wall)
 
@@ -77,7 +80,12 @@ def main():
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="time by the process's CPU time (1 thread: robust to a busy machine)")
     a = ap.parse_args()
+    global CLOCK
+    if a.cpu_time:
+        CLOCK = time.process_time
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
           f"pair loop {a.scheme}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "

@@ -1,4 +1,5 @@
-"""Case schema (pydantic v2), YAML loading, dotted-key overrides and one-line errors.
+"""Case schema (pydantic v2), dotted-key overrides and one-line errors (the YAML reading is
+sphcli.yamlio's).
 
 Every default of sphwave lives here, once (docs/method.md §1). A case file may leave
 out any section or key; unknown keys, wrong types and out-of-range values end
@@ -17,6 +18,9 @@ from typing import Any, Iterable, Literal, Optional
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .yamlio import (DuplicateKeyError, InputError, parse_yaml, read_text_file, safe_load, show,
+                     yaml_problem)
+
 KERNEL_NAMES = (
     "wendland_c2",
     "renormalized_gaussian",
@@ -33,11 +37,8 @@ NAME_PATTERN = r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$"
 MAX_L_OVER_H = 1000.0  # longest tank allowed, in depths
 
 
-class CaseError(Exception):
+class CaseError(InputError):
     """A user error in a case: the message is always a single printable line."""
-
-    def __init__(self, message: str):
-        super().__init__(_one_line(message))
 
 
 class _Invalid(ValueError):
@@ -258,29 +259,6 @@ TOP_KEYS = ("name", *SECTIONS)
 # ---------------------------------------------------------------- formatting
 
 
-def _one_line(text: str) -> str:
-    """Escape every non-printable character (newlines included) so the text is one line."""
-    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape", "backslashreplace").decode("ascii")
-                   for ch in text)
-
-
-def show(value: Any, limit: int = 60) -> str:
-    """A short, safe rendering of a user value (YAML spelling for bool/null/inf)."""
-    if value is None or isinstance(value, bool):
-        return {None: "null", True: "true", False: "false"}[value]
-    if isinstance(value, float) and math.isinf(value):
-        return ".inf" if value > 0 else "-.inf"
-    if isinstance(value, float) and math.isnan(value):
-        return ".nan"
-    if isinstance(value, int) and value.bit_length() > 100:
-        return "a huge integer"
-    try:
-        text = repr(value)
-    except Exception:  # deep nesting, huge ints inside containers, odd objects
-        return f"a {type(value).__name__}"
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _show_key(key: Any) -> str:
     """A key as it appears in a dotted path: bare when simple, repr otherwise."""
     if isinstance(key, str) and key and all(ch.isalnum() or ch in "_-" for ch in key) and key.isascii():
@@ -417,7 +395,7 @@ def parse_override(text: Any) -> tuple[str, Any]:
     except DuplicateKeyError as exc:
         raise CaseError(f"override {show(text)}: {exc}") from None
     except Exception as exc:
-        raise CaseError(f"override {show(text)}: value is not valid YAML ({_yaml_problem(exc)})") from None
+        raise CaseError(f"override {show(text)}: value is not valid YAML ({yaml_problem(exc)})") from None
     if isinstance(value, str) and re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+", value.strip()):
         value = float(value)  # YAML 1.1 reads 1e-4 as a string; on the command line it is a number
     return key, value
@@ -465,152 +443,17 @@ def case_from_dict(d: Any, overrides: Iterable[str] = ()) -> Case:
         raise CaseError("case: nested too deeply") from None
 
 
-def _yaml_problem(exc: BaseException) -> str:
-    """The short problem text of a YAML (or other parse) exception."""
-    if isinstance(exc, yaml.reader.ReaderError):
-        return f"unacceptable character #x{exc.character:04x} at offset {exc.position}"
-    problem = getattr(exc, "problem", None) or str(exc) or type(exc).__name__
-    if "integer string conversion" in str(problem):
-        return "integer literal too long"
-    return _one_line(str(problem))[:120]
-
-
-class DuplicateKeyError(yaml.YAMLError):
-    """A key written twice in one YAML mapping (PyYAML keeps the last one silently)."""
-
-    def __init__(self, key: Any, first_line: int, second_line: int):
-        where = (f"line {first_line}, twice" if first_line == second_line
-                 else f"lines {first_line} and {second_line}")
-        super().__init__(f"duplicate key {show(key, limit=40)} in a mapping ({where})")
-        self.key, self.lines = key, (first_line, second_line)
-
-
-MAX_YAML_DEPTH = 100   # nesting levels; a case needs 2, and the limit must not hang on the stack
-
-
-class YAMLTooDeep(yaml.YAMLError):
-    """A document nested deeper than MAX_YAML_DEPTH levels."""
-
-    def __init__(self):
-        super().__init__("nested too deeply")
-
-
-class UniqueKeyLoader(yaml.SafeLoader):
-    """PyYAML's SafeLoader, except that a key repeated in one mapping is an error, and so is a
-    document nested more than MAX_YAML_DEPTH levels deep (a fixed limit: whether a deep
-    document parses no longer depends on how deep the caller's stack already is).
-
-    Only the keys written in the mapping itself are compared: keys brought in by a merge
-    (`<<: *anchor`) may be overridden, as YAML intends.
-    """
-
-    _depth = 0
-
-    def compose_node(self, parent, index):
-        self._depth += 1
-        try:
-            if self._depth > MAX_YAML_DEPTH:
-                raise YAMLTooDeep()
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def construct_mapping(self, node, deep=False):
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[Any, int] = {}
-            for key_node, _value_node in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue
-                key = self.construct_object(key_node, deep=True)
-                line = key_node.start_mark.line + 1
-                try:
-                    if key in seen:
-                        raise DuplicateKeyError(key, seen[key], line)
-                    seen[key] = line
-                except TypeError:        # unhashable key: SafeLoader's own error follows
-                    continue
-        return super().construct_mapping(node, deep=deep)
-
-
-def safe_load(text: str) -> Any:
-    """yaml.safe_load, with a key repeated in a mapping raising DuplicateKeyError."""
-    return yaml.load(text, Loader=UniqueKeyLoader)
-
-
-class _NoDocument:
-    """Marker: the YAML text holds no document at all (empty, blanks or comments only)."""
-
-
-def parse_yaml(text: str, where: str, what: Optional[str] = None) -> Any:
-    """Parse YAML (duplicate keys refused) with every failure turned into a one-line CaseError.
-
-    With `what` (e.g. "case file"), a text with no document or a null document is an error too.
-    """
-    try:
-        value = _load_document(text)
-    except CaseError:
-        raise
-    except DuplicateKeyError as exc:
-        raise CaseError(f"{where}: {exc}") from None
-    except YAMLTooDeep:
-        raise CaseError(f"{where}: malformed YAML (nested too deeply)") from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        at = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
-        raise CaseError(f"{where}: {at}malformed YAML ({_yaml_problem(exc)})") from None
-    except RecursionError:
-        raise CaseError(f"{where}: malformed YAML (nested too deeply)") from None
-    except Exception as exc:  # ReaderError (control characters), int() limits on huge literals, ...
-        raise CaseError(f"{where}: malformed YAML ({_yaml_problem(exc)})") from None
-    if what is not None and value is _NoDocument:
-        raise CaseError(f"{where}: the {what} is empty (nothing but blank lines or comments); "
-                        f"write at least one setting")
-    if what is not None and value is None:
-        raise CaseError(f"{where}: the {what} holds only null; write at least one setting")
-    return None if value is _NoDocument else value
-
-
-def _load_document(text: str) -> Any:
-    """The single YAML document of `text` (duplicate keys refused), or _NoDocument."""
-    loader = UniqueKeyLoader(text)
-    try:
-        node = loader.get_single_node()
-        if node is None or (isinstance(node, yaml.ScalarNode) and node.value == ""
-                            and node.tag == "tag:yaml.org,2002:null"):   # "" or a bare "---"
-            return _NoDocument
-        return loader.construct_document(node)
-    finally:
-        loader.dispose()
-
-
 def case_from_yaml_text(text: str, where: str = "<case>", overrides: Iterable[str] = ()) -> Case:
     """Parse YAML text into a validated Case."""
-    return case_from_dict(parse_yaml(text, where), overrides)
-
-
-def read_text_file(path: str | Path, what: str = "case file", error=CaseError) -> str:
-    """Read a UTF-8 text file; every problem is `error` with a one-line message."""
-    where = str(path)
-    try:
-        raw = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise error(f"{where}: no such file") from None
-    except IsADirectoryError:
-        raise error(f"{where}: is a directory, not a {what}") from None
-    except (OSError, ValueError) as exc:
-        raise error(f"{where}: cannot read ({getattr(exc, 'strerror', None) or exc})") from None
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise error(f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset "
-                    f"{exc.start})") from None
+    return case_from_dict(parse_yaml(text, where, error=CaseError), overrides)
 
 
 def load_case(path: str | Path, overrides: Iterable[str] = ()) -> Case:
     """Read a YAML case file, apply 'key=value' overrides and validate; an empty file (or one
     of only comments) is an error, like a key written twice in a mapping."""
     where = str(path)
-    return case_from_dict(parse_yaml(read_text_file(path), where, "case file"), overrides)
+    return case_from_dict(parse_yaml(read_text_file(path, error=CaseError), where, "case file",
+                                     error=CaseError), overrides)
 
 
 def case_to_yaml(case: Case) -> str:

@@ -244,7 +244,7 @@ def test_duplicate_key_names_the_key_and_both_lines(tmp_path, text, key, lines):
 def test_yaml_merge_keys_may_be_overridden_without_a_duplicate_error():
     import yaml
 
-    from sphcli.case import safe_load
+    from sphcli.yamlio import safe_load
 
     assert safe_load("a: &x {Re: 1, H: 2}\nb:\n  <<: *x\n  Re: 3\n")["b"] == {"Re": 3, "H": 2}
     with pytest.raises(yaml.YAMLError, match="duplicate key 'Re'"):

@@ -123,13 +123,13 @@ def test_every_kernel_gives_the_same_trajectories_through_both_pair_loops_in_thr
 def test_vectorised_path_is_bit_identical(viscous, chunks):
     """The symmetric loop's vectorised path (Wendland C2, no density diffusion) gives the scalar
     loop's sums bit for bit: same expressions, same order (issue 12)."""
-    from sphcli.solver import rhs
+    from sphcli.solver import rhs, rhs_vectorised
 
     sim = Simulation(case({"discretization.viscous_term": viscous}))
     force_chunks(sim, chunks)
     for _ in range(5):
         sim.advance(sim.stable_dt())
-    assert rhs.vectorised_pair_loop(sim.pc)
+    assert rhs_vectorised.vectorised_pair_loop(sim.pc)
     assert sim.n_ghost > 0
     out = {}
     for vec in (True, False):

@@ -17,15 +17,15 @@ Both return, with the pair count, the powers of the energy budget (docs/method.m
 P_nu = sum_i m_i u_i . a_visc,i, wall P_wall (ghost pairs' pressure and compression work) and
 density diffusion P_diff.
 """
-import math
 from typing import NamedTuple
 
 import numba as nb
 
-from ..kernels import WENDLAND_C2, grad_factor
+from ..kernels import grad_factor
 from .constants import DIFF_ANTUONO, VISC_MORRIS
 from .eos import update_pressure_and_volume
 from .ghosts import update_ghosts
+from .rhs_vectorised import pairs_of_vectorised, vectorised_pair_loop
 
 K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (docs/method.md §5.1)
 FIELDS = ("x", "y", "u", "v", "rho", "p", "vol", "m")
@@ -143,127 +143,6 @@ def gather_rhs(F, n, nbr_start, nbr, pc, GR, drho, du, dv, power):
     return pairs, power[0, :n].sum(), power[1, :n].sum(), power[2, :n].sum()
 
 
-@nb.njit(cache=True, inline="always")
-def vectorised_pair_loop(pc):
-    """Whether the symmetric loop takes the vectorised path (`_pairs_of_vectorised`): Wendland
-    C2 without density diffusion (the default case), either viscous term; every other setting
-    takes the scalar loop (as does pc.vectorise = False, for the tests' comparison)."""
-    return pc.vectorise and pc.kid == WENDLAND_C2 and pc.delta == 0.0
-
-
-@nb.njit(cache=True, inline="always")
-def _wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
-    """The arithmetic of m pairs, from the gathered differences in T (rows rx, ry, u_ij, v_ij,
-    p_i + p_j) to the pair's terms (rows s = u_ij.gradW, force x, force y, viscous power, f;
-    f = 0 beyond the support). Contiguous loads and stores and no branch per pair: LLVM
-    vectorises it (vsqrtpd, vdivpd). The expressions are those of the scalar loop, in the same
-    order, so that the results are the same bit for bit."""
-    if morris:
-        for t in range(m):
-            rx = T[0, t]
-            ry = T[1, t]
-            uij = T[2, t]
-            vij = T[3, t]
-            ps = T[4, t]
-            r2 = rx * rx + ry * ry
-            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
-            f = f if r2 < r2_support else 0.0
-            gx = f * rx
-            gy = f * ry
-            s = uij * gx + vij * gy
-            w = f * r2 / (r2 + eta2)
-            T[0, t] = s
-            T[1, t] = kvisc * (w * uij) - ps * gx
-            T[2, t] = kvisc * (w * vij) - ps * gy
-            T[3, t] = w * (uij * uij + vij * vij)
-            T[4, t] = f
-    else:
-        for t in range(m):
-            rx = T[0, t]
-            ry = T[1, t]
-            uij = T[2, t]
-            vij = T[3, t]
-            ps = T[4, t]
-            r2 = rx * rx + ry * ry
-            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
-            f = f if r2 < r2_support else 0.0
-            gx = f * rx
-            gy = f * ry
-            s = uij * gx + vij * gy
-            pij = (uij * rx + vij * ry) / (r2 + eta2)
-            T[0, t] = s
-            T[1, t] = kvisc * (pij * gx) - ps * gx
-            T[2, t] = kvisc * (pij * gy) - ps * gy
-            T[3, t] = pij * s
-            T[4, t] = f
-
-
-@nb.njit(cache=True, inline="always")
-def _pairs_of_vectorised(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
-                         Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
-                         npair, power, wall):
-    """Particle i's pairs in three passes over its list: gather the differences into the
-    chunk's scratch T (scalar), the pair arithmetic (`_wc2_block`, vectorised), then the sums
-    and the scatter to the partners' rows of buf (scalar), in the scalar loop's order. Returns
-    the chunk's running (directed interactions, viscous power / kvisc, wall power) with i's
-    pairs added, in the scalar loop's order."""
-    k0 = nbr_start[i]
-    m = nbr_start[i + 1] - k0
-    for t in range(m):
-        j = nbr[k0 + t]
-        T[0, t] = xi - Xa[j]
-        T[1, t] = yi - Ya[j]
-        T[2, t] = ui - Ua[j]
-        T[3, t] = vi - Va[j]
-        T[4, t] = pi_ + Pa[j]
-    _wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
-    s0 = s1 = s2 = 0.0
-    for t in range(m):
-        f = T[4, t]
-        if f == 0.0:                             # beyond the support
-            continue
-        j = nbr[k0 + t]
-        vj = VOLa[j]
-        s = T[0, t]
-        fx = T[1, t]
-        fy = T[2, t]
-        s0 += s * vj
-        s1 += fx * vj
-        s2 += fy * vj
-        if j < n:
-            npair += 2
-            jj = o + j - lo
-            buf[jj, 0] += s * voli
-            buf[jj, 1] -= fx * voli
-            buf[jj, 2] -= fy * voli
-            power += voli * vj * T[3, t]
-        else:                                    # ghost pair: recomputed as the scalar loop does
-            npair += 1
-            rx = xi - Xa[j]
-            ry = yi - Ya[j]
-            gx = f * rx
-            gy = f * ry
-            uij = ui - Ua[j]
-            vij = vi - Va[j]
-            r2 = rx * rx + ry * ry
-            if morris:
-                w = f * r2 / (r2 + eta2)
-                wx = w * uij
-                wy = w * vij
-            else:
-                pij = (uij * rx + vij * ry) / (r2 + eta2)
-                wx = pij * gx
-                wy = pij * gy
-            power += voli * vj * (ui * wx + vi * wy)
-            wall -= voli * (Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)) * vj
-    buf[ii, 0] += s0
-    buf[ii, 1] += s1
-    buf[ii, 2] += s2
-    return npair, power, wall
-
-
 @nb.njit(cache=True, parallel=True, fastmath=False)
 def _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, power_chunk,
                            scratch):
@@ -310,7 +189,7 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, p
             xi, yi, ui, vi, pi_, rhoi, voli = Xa[i], Ya[i], Ua[i], Va[i], Pa[i], RHOa[i], VOLa[i]
             ii = o + i - lo
             if vectorised:
-                npair, power, wall = _pairs_of_vectorised(
+                npair, power, wall = pairs_of_vectorised(
                     i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va, Pa,
                     VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, viscous_term == VISC_MORRIS,
                     T, buf, ii, npair, power, wall)

@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any, Iterable, Optional
 
 from ..case import NAME_PATTERN, Case, CaseError, case_from_dict, case_to_yaml, load_case, \
-    parse_override, parse_yaml, read_text_file, set_key, show
+    parse_override, set_key
+from ..yamlio import parse_yaml, read_text_file, show
 from ..jsonsafe import clean
 from ..rundir.naming import run_name
 
@@ -289,10 +290,7 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = (), out: str | Path 
     where = str(path)
     p = Path(path)
     text = read_text_file(p, "sweep file", SweepError)
-    try:
-        d = parse_yaml(text, where, "sweep file")
-    except CaseError as exc:
-        raise SweepError(str(exc)) from None
+    d = parse_yaml(text, where, "sweep file", error=SweepError)
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", p.stem).lstrip(".-") or "sweep"
     sw = sweep_from_dict(d, where, p.parent, overrides, out, default_name=stem)
     sw.source = str(p.resolve())

@@ -1,0 +1,131 @@
+"""The vectorised path of the symmetric pair loop (sphcli.solver.rhs._accumulate_pairs_once):
+Wendland C2 without density diffusion, either viscous term. Particle i's pairs in three passes
+(gather the differences, a branch-free arithmetic pass that LLVM vectorises, the sums and the
+scatter), with the scalar loop's expressions in its order, so that the results are the same bit
+for bit (tests/test_pair_loops.py)."""
+import math
+
+import numba as nb
+
+from ..kernels import WENDLAND_C2
+
+
+@nb.njit(cache=True, inline="always")
+def vectorised_pair_loop(pc):
+    """Whether the symmetric loop takes the vectorised path (`pairs_of_vectorised`): Wendland
+    C2 without density diffusion (the default case), either viscous term; every other setting
+    takes the scalar loop (as does pc.vectorise = False, for the tests' comparison)."""
+    return pc.vectorise and pc.kid == WENDLAND_C2 and pc.delta == 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
+    """The arithmetic of m pairs, from the gathered differences in T (rows rx, ry, u_ij, v_ij,
+    p_i + p_j) to the pair's terms (rows s = u_ij.gradW, force x, force y, viscous power, f;
+    f = 0 beyond the support). Contiguous loads and stores and no branch per pair: LLVM
+    vectorises it (vsqrtpd, vdivpd). The expressions are those of the scalar loop, in the same
+    order, so that the results are the same bit for bit."""
+    if morris:
+        for t in range(m):
+            rx = T[0, t]
+            ry = T[1, t]
+            uij = T[2, t]
+            vij = T[3, t]
+            ps = T[4, t]
+            r2 = rx * rx + ry * ry
+            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
+            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
+            f = f if r2 < r2_support else 0.0
+            gx = f * rx
+            gy = f * ry
+            s = uij * gx + vij * gy
+            w = f * r2 / (r2 + eta2)
+            T[0, t] = s
+            T[1, t] = kvisc * (w * uij) - ps * gx
+            T[2, t] = kvisc * (w * vij) - ps * gy
+            T[3, t] = w * (uij * uij + vij * vij)
+            T[4, t] = f
+    else:
+        for t in range(m):
+            rx = T[0, t]
+            ry = T[1, t]
+            uij = T[2, t]
+            vij = T[3, t]
+            ps = T[4, t]
+            r2 = rx * rx + ry * ry
+            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
+            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
+            f = f if r2 < r2_support else 0.0
+            gx = f * rx
+            gy = f * ry
+            s = uij * gx + vij * gy
+            pij = (uij * rx + vij * ry) / (r2 + eta2)
+            T[0, t] = s
+            T[1, t] = kvisc * (pij * gx) - ps * gx
+            T[2, t] = kvisc * (pij * gy) - ps * gy
+            T[3, t] = pij * s
+            T[4, t] = f
+
+
+@nb.njit(cache=True, inline="always")
+def pairs_of_vectorised(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
+                         Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
+                         npair, power, wall):
+    """Particle i's pairs in three passes over its list: gather the differences into the
+    chunk's scratch T (scalar), the pair arithmetic (`wc2_block`, vectorised), then the sums
+    and the scatter to the partners' rows of buf (scalar), in the scalar loop's order. Returns
+    the chunk's running (directed interactions, viscous power / kvisc, wall power) with i's
+    pairs added, in the scalar loop's order."""
+    k0 = nbr_start[i]
+    m = nbr_start[i + 1] - k0
+    for t in range(m):
+        j = nbr[k0 + t]
+        T[0, t] = xi - Xa[j]
+        T[1, t] = yi - Ya[j]
+        T[2, t] = ui - Ua[j]
+        T[3, t] = vi - Va[j]
+        T[4, t] = pi_ + Pa[j]
+    wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
+    s0 = s1 = s2 = 0.0
+    for t in range(m):
+        f = T[4, t]
+        if f == 0.0:                             # beyond the support
+            continue
+        j = nbr[k0 + t]
+        vj = VOLa[j]
+        s = T[0, t]
+        fx = T[1, t]
+        fy = T[2, t]
+        s0 += s * vj
+        s1 += fx * vj
+        s2 += fy * vj
+        if j < n:
+            npair += 2
+            jj = o + j - lo
+            buf[jj, 0] += s * voli
+            buf[jj, 1] -= fx * voli
+            buf[jj, 2] -= fy * voli
+            power += voli * vj * T[3, t]
+        else:                                    # ghost pair: recomputed as the scalar loop does
+            npair += 1
+            rx = xi - Xa[j]
+            ry = yi - Ya[j]
+            gx = f * rx
+            gy = f * ry
+            uij = ui - Ua[j]
+            vij = vi - Va[j]
+            r2 = rx * rx + ry * ry
+            if morris:
+                w = f * r2 / (r2 + eta2)
+                wx = w * uij
+                wy = w * vij
+            else:
+                pij = (uij * rx + vij * ry) / (r2 + eta2)
+                wx = pij * gx
+                wy = pij * gy
+            power += voli * vj * (ui * wx + vi * wy)
+            wall -= voli * (Pa[j] * (ui * gx + vi * gy) + pi_ * (Ua[j] * gx + Va[j] * gy)) * vj
+    buf[ii, 0] += s0
+    buf[ii, 1] += s1
+    buf[ii, 2] += s2
+    return npair, power, wall
