@@ -39,12 +39,14 @@ def _fmt_re(re: float) -> str:
 
 
 def run_label(case) -> str:
-    """Legend text naming kernel, Re, H/dx and dx/h of a run."""
+    """Legend text naming kernel, Re, H/dx, dx/h and, when not plain, the scheme of a run."""
     from ..kernels import KERNELS
+    from .summary import scheme_label
 
     d = case.discretization
+    scheme = scheme_label(case)
     return (f"{KERNELS[d.kernel].label}, Re {_fmt_re(case.physics.Re)}, "
-            f"H/dx {d.H_dx}, dx/h {d.dx_h:.3g}")
+            f"H/dx {d.H_dx}, dx/h {d.dx_h:.3g}" + ("" if scheme == "plain" else f", {scheme}"))
 
 
 def plot_energy_decay(runs, path, log: bool = False, maxima=None, arrangement: bool = False) -> Path:
@@ -144,11 +146,18 @@ def plot_energy_budget(runs, budgets, path) -> Path:
                 label=lab + ": time integration")
     a1.set_ylabel(r"energy change $/\,E_m(0)$")
     a1.set_title(r"Energy budget: $E_m(t)-E_m(0) = W_\nu + W_{wall} + W_{diff} + W_{shift} +$ time integration")
-    a1.legend(framealpha=0.9)
+    many = len(a2.get_lines()) > 8        # several runs: legends beside the axes, not over them
+    if many:
+        a1.legend(framealpha=0.9, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        a1.legend(framealpha=0.9)
     a2.axhline(0.0, color="k", lw=0.6)
     a2.set_ylabel(r"non-viscous part $/\,E_m(0)$ [%]")
     a2.set_xlabel(r"$t\,\sqrt{g/H}$")
-    a2.legend(framealpha=0.9, fontsize=7)
+    if many:
+        a2.legend(framealpha=0.9, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        a2.legend(framealpha=0.9, fontsize=7)
     return _save(fig, path)
 
 
