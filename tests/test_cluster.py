@@ -11,7 +11,6 @@ import threading
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pytest
 from typer.testing import CliRunner
@@ -21,6 +20,8 @@ from sphcli.rundir.manifest import read_manifest
 from sphcli.sweep.attempts import read_attempts
 from sphcli.sweep.orchestrate import run_sweep
 from sphcli.sweep.spec import load_sweep
+
+from process_helpers import checkpoint_step, group_alive
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -146,14 +147,6 @@ def _jobs(state: Path) -> list[dict]:
     return [json.loads(f.read_text()) for f in sorted(state.glob("[0-9]*.json"))]
 
 
-def _group_alive(pgid: int) -> bool:
-    sys.path.insert(0, str(FAKE))
-    try:
-        import fakebatch
-    finally:
-        sys.path.pop(0)
-    return fakebatch.group_alive(pgid)
-
 
 @pytest.fixture
 def fake_batch(tmp_path, monkeypatch):
@@ -175,19 +168,12 @@ def fake_batch(tmp_path, monkeypatch):
 def _no_job_left(state: Path, within: float = 15.0):
     end = time.time() + within
     while time.time() < end:
-        alive = [j["id"] for j in _jobs(state) if _group_alive(j["pid"])]
+        alive = [j["id"] for j in _jobs(state) if group_alive(j["pid"])]
         if not alive:
             return
         time.sleep(0.2)
     raise AssertionError(f"jobs still running after the sweep: {alive}")
 
-
-def _checkpoint_step(run_dir: Path) -> int:
-    try:
-        with h5py.File(run_dir / "checkpoint.h5", "r") as f:
-            return int(f["checkpoint"].attrs["step"])
-    except (OSError, KeyError):
-        return -1
 
 
 # ~430 steps a period of 1152 particles, a checkpoint every 13: about a second a period on one
@@ -220,7 +206,7 @@ def test_slurm_sweep_end_to_end_ctrl_c_cancels_every_job_and_the_rerun_resumes(t
                          text=True, cwd=ROOT)
     try:
         deadline = time.time() + 90
-        while not all(_checkpoint_step(r.run_dir) > 0 for r in runs):
+        while not all(checkpoint_step(r.run_dir) > 0 for r in runs):
             assert p.poll() is None, p.communicate()
             assert time.time() < deadline, "the runs did not start within 90 s"
             time.sleep(0.05)
@@ -241,7 +227,7 @@ def test_slurm_sweep_end_to_end_ctrl_c_cancels_every_job_and_the_rerun_resumes(t
     for line in ("#SBATCH -p debug", "#SBATCH -t 00:10:00", "#SBATCH --cpus-per-task=1",
                  "distributed.cli.dask_worker tcp://127.0.0.1:", "--interface lo"):
         assert line in script, script
-    stopped_at = {r.name: _checkpoint_step(r.run_dir) for r in runs}
+    stopped_at = {r.name: checkpoint_step(r.run_dir) for r in runs}
     assert all(s > 0 for s in stopped_at.values())
     squeue = subprocess.run(["squeue"], capture_output=True, text=True, check=True)
     assert squeue.stdout.strip().splitlines()[1:] == []
@@ -270,12 +256,12 @@ class Preempter(threading.Thread):
 
     def run(self):
         while not self.halt.is_set() and self.job is None:
-            if _checkpoint_step(self.run_dir) >= self.step:
+            if checkpoint_step(self.run_dir) >= self.step:
                 pid = read_attempts(self.run_dir)[-1]["pid"]
                 pgid = os.getpgid(pid)
                 job = next(j for j in _jobs(self.state) if j["pid"] == pgid)
                 subprocess.run(["scancel", str(job["id"])], check=True, timeout=30)
-                self.left_at = _checkpoint_step(self.run_dir)
+                self.left_at = checkpoint_step(self.run_dir)
                 self.job = job["id"]
             time.sleep(0.005)
 

@@ -10,12 +10,13 @@ import sys
 import time
 from pathlib import Path
 
-import h5py
 import pytest
 
 from sphcli.rundir.layout import MANIFEST_FILE
 from sphcli.rundir.manifest import read_manifest
 from sphcli.sweep.spec import load_sweep
+
+from process_helpers import checkpoint_step, group_alive
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -32,28 +33,6 @@ axes:
 STATUSES = {"pending", "running", "finished", "interrupted", "failed", "unstable", "lost"}
 
 
-def _checkpoint_step(run_dir: Path) -> int:
-    try:
-        with h5py.File(run_dir / "checkpoint.h5", "r") as f:
-            return int(f["checkpoint"].attrs["step"])
-    except (OSError, KeyError):
-        return -1
-
-
-def _group_alive(pgid: int) -> bool:
-    try:
-        os.killpg(pgid, 0)
-    except ProcessLookupError:
-        return False
-    for p in Path("/proc").iterdir():      # zombies of a dead group do not count
-        if p.name.isdigit():
-            try:
-                st = (p / "stat").read_text().rsplit(")", 1)[1].split()
-            except (OSError, IndexError):
-                continue
-            if int(st[2]) == pgid and st[0] not in ("Z", "X"):
-                return True
-    return False
 
 
 @pytest.mark.parametrize("seed, what", [(1, "group"), (3, "sweep process")])
@@ -75,7 +54,7 @@ def test_a_sweep_killed_at_a_random_moment_leaves_a_readable_manifest_and_resume
                          cwd=ROOT, env=env, start_new_session=True)
     try:
         deadline = time.time() + 60
-        while not any(_checkpoint_step(r.run_dir) > 0 for r in runs):
+        while not any(checkpoint_step(r.run_dir) > 0 for r in runs):
             assert p.poll() is None, p.communicate()[1]
             assert time.time() < deadline
             time.sleep(0.005)
@@ -87,11 +66,11 @@ def test_a_sweep_killed_at_a_random_moment_leaves_a_readable_manifest_and_resume
             os.kill(p.pid, signal.SIGKILL)
         p.wait(10)
         deadline = time.time() + 30          # orphaned workers: checkpoint, stop, exit
-        while _group_alive(p.pid):
+        while group_alive(p.pid):
             assert time.time() < deadline, "local-pool workers outlived the sweep"
             time.sleep(0.05)
     finally:
-        if _group_alive(p.pid):
+        if group_alive(p.pid):
             os.killpg(p.pid, signal.SIGKILL)
     assert p.returncode == -signal.SIGKILL
 
@@ -99,7 +78,7 @@ def test_a_sweep_killed_at_a_random_moment_leaves_a_readable_manifest_and_resume
     assert [e["name"] for e in m["runs"]] == [r.name for r in runs]
     assert all(e["status"] in STATUSES for e in m["runs"])
     assert m["all_finished"] is False
-    left = {r.name: _checkpoint_step(r.run_dir) for r in runs}
+    left = {r.name: checkpoint_step(r.run_dir) for r in runs}
     finished_before = {e["name"] for e in m["runs"] if e["status"] == "finished"}
     if what == "sweep process":   # the orphaned workers stopped themselves at a checkpoint
         from sphcli.rundir.runfile import open_run
