@@ -103,20 +103,17 @@ def test_report_shows_the_kernels_side_by_side_and_the_fitted_convergence_order(
     assert set(conv) == {"wendland_c2", "renormalized_gaussian"}
     for s in conv.values():
         assert s["H_dx"] == [10, 14] and s["order"] is not None and s["scheme"] == "plain"
-        # two resolutions: Richardson with the fitted order, uncertainty 3 x the correction;
-        # an error that grows with H/dx (order <= 0) has no extrapolation
-        (r1, r2), p, ex = s["ratio"], s["order"], s["extrapolated"]
-        if p <= 0:
-            assert ex is None
-            continue
-        step = (r2 - r1) / ((14 / 10) ** p - 1.0)
-        assert not ex["observed"] and ex["value"] == pytest.approx(r2 + step, rel=1e-12)
+        # two resolutions: Richardson with the formal order 2, uncertainty 3 x the correction
+        (r1, r2), ex = s["ratio"], s["extrapolated"]
+        step = (r2 - r1) / ((14 / 10) ** 2 - 1.0)
+        assert not ex["observed"] and ex["order"] == 2.0
+        assert ex["value"] == pytest.approx(r2 + step, rel=1e-12)
         assert ex["uncertainty"] == pytest.approx(3.0 * abs(step), rel=1e-12)
     assert (tiny_sweep.out / "rep2" / "figures" / "convergence.png") in rep.figures
     assert "fitted order" in md and "Richardson ± GCI" in md
     for s in conv.values():
         ex = s["extrapolated"]
-        assert (f"{ex['value']:.4f} ± {ex['uncertainty']:.4f}" if ex else "| - |") in md
+        assert f"{ex['value']:.4f} ± {ex['uncertainty']:.4f} (order 2.00 assumed)" in md
 
 
 def test_html_report_is_self_contained(tiny_sweep):

@@ -4,9 +4,10 @@ Roache's grid convergence index as its uncertainty (docs/method.md §9.4).
 For a quantity f(H/dx) = f_inf + C (H/dx)^-p on resolutions N_1 < N_2 < ... (ratio r = N_2/N_1):
   * three or more resolutions: the observed order p = ln[(f_1 - f_2)/(f_2 - f_3)] / ln r from the
     three finest, f_inf = f_3 + (f_3 - f_2)/(r^p - 1), uncertainty GCI = 1.25 |f_3 - f_2|/(r^p - 1);
-  * two resolutions: p cannot be observed; it is taken from the caller (the fitted order of
-    |f - f_exact|, or a formal order), f_inf = f_2 + (f_2 - f_1)/(r^p - 1) and GCI with the safety
-    factor 3 for two grids (Roache, J. Fluids Eng. 116 (1994) 405).
+  * two resolutions: p cannot be observed; it is the caller's formal order (FORMAL_ORDER, the
+    kernel approximation's h^2), f_inf = f_2 + (f_2 - f_1)/(r^p - 1) and GCI with the safety
+    factor 3 for two grids (Roache, J. Fluids Eng. 116 (1994) 405). (The fitted order of
+    |f - f_exact| would presume the limit it is meant to find.)
 """
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import numpy as np
 
 SAFETY_THREE_GRIDS = 1.25
 SAFETY_TWO_GRIDS = 3.0
+FORMAL_ORDER = 2.0        # SPH kernel approximation error ~ h^2 (docs/method.md §9.4)
 
 
 @dataclass(frozen=True)

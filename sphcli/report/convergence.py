@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from ..analysis.convergence import fitted_order, richardson
+from ..analysis.convergence import FORMAL_ORDER, fitted_order, richardson
 from ..rundir.status import RunStatus
 from .collect import Row
 from .format import kernel_rank
@@ -36,7 +36,7 @@ def convergence_series(rows: list[Row], fit: str) -> list[dict]:
         s["ratio"] = [p[1] for p in pts]
         s["error"] = [abs(v - 1.0) for v in s["ratio"]]
         s["order"] = fitted_order(s["H_dx"], s["error"])
-        ex = richardson(s["H_dx"], s["ratio"], assumed_order=s["order"])
+        ex = richardson(s["H_dx"], s["ratio"], assumed_order=FORMAL_ORDER)
         s["extrapolated"] = None if ex is None else dict(
             value=ex.value, uncertainty=ex.uncertainty, order=ex.order, observed=ex.observed)
         out.append(s)
