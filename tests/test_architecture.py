@@ -194,7 +194,7 @@ def test_the_import_graph_is_read_from_every_module(graph):
                                "sphcli.report.document"} <= set(mods)
     found = {(e.importer, e.imported) for e in edges}
     assert ("sphcli.cli", "sphcli.cli.sweep") in found                    # from . import sweep
-    assert ("sphcli.solver.rhs", "sphcli.solver.ghosts") in found         # module level
+    assert ("sphcli.solver.stage", "sphcli.solver.ghosts") in found       # module level
     assert ("sphcli.analysis.vorticity", "sphcli.rundir.writer") in found  # function-local
     assert ("sphcli.analysis.vorticity", "sphcli.rundir") in found        # ... and its package
     assert ("sphcli.analysis.energy", "sphcli.analysis") in found         # from . import AnalysisError

@@ -10,7 +10,8 @@ import numpy as np
 
 from .constants import constants_from_case
 from .ghosts import find_ghost_parents, ghost_capacity
-from .rhs import FIELDS, prepare_stage
+from .rhs import FIELDS
+from .stage import prepare_stage
 
 
 def with_ghosts(fields: dict, case, band: float | None = None) -> tuple[dict, int]:

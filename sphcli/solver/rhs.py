@@ -23,8 +23,6 @@ import numba as nb
 
 from ..kernels import grad_factor
 from .constants import DIFF_ANTUONO, VISC_MORRIS
-from .eos import update_pressure_and_volume
-from .ghosts import update_ghosts
 from .rhs_vectorised import pairs_of_vectorised, vectorised_pair_loop
 
 K_MONAGHAN = 8.0  # 2 (d + 2), d = 2 (docs/method.md §5.1)
@@ -59,14 +57,6 @@ def pair_constants(c) -> PairConstants:
     return PairConstants(kid=c.kid, h=c.h, sigma_h4=c.sigma_h4, c0=c.c0, g=c.g, kvisc=kvisc,
                          viscous_term=c.viscous_term, eta2=c.eta2, delta=c.delta,
                          diffusion=c.diffusion, vectorise=True)
-
-
-@nb.njit(cache=True)
-def prepare_stage(F, n, n_ghost, parent, kind, L, H, rho0, g, c0, eos, gamma, hydrostatic):
-    """p_i and V_i of the fluid from rho_i, then every ghost from its parent (docs/method.md §6)."""
-    update_pressure_and_volume(n, F[RHO], F[P], F[VOL], F[M], rho0, c0, eos, gamma)
-    update_ghosts(F[X], F[Y], F[U], F[V], F[P], F[RHO], F[VOL], n, n_ghost, parent, kind,
-                  L, H, rho0, g, c0, eos, gamma, hydrostatic)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=False)

@@ -19,12 +19,12 @@ from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity
 from .integrator import rk4_final, rk4_stage, save_base
 from .lattice import initial_state
-from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
-                       symmetric_shift_sums)
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
-from .rhs import (FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, prepare_stage,
-                  symmetric_rhs)
+from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
+from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
+                       symmetric_shift_sums)
+from .stage import prepare_stage
 
 CELLS_PER_RADIUS = 2    # cells of half the search radius: 5x5 of them cover 6.25 r^2, not 9 r^2
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
