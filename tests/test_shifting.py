@@ -187,3 +187,21 @@ def test_analyze_energy_prints_the_shifting_work(tmp_path):
                if ln.strip().startswith("r ") and "%" in ln and ln.count("%") >= 6)
     cols = header.split().index("W_shift")
     assert row.split()[cols] not in ("+0.000%", "-0.000%"), row
+
+
+def test_a_run_with_shifting_resumed_from_its_state_is_bit_identical():
+    case = make_case("discretization.density_diffusion={form: antuono, delta: 0.1}")
+    straight = Simulation(case)
+    for _ in range(20):
+        straight.advance(straight.stable_dt())
+    first = Simulation(case)
+    for _ in range(10):
+        first.advance(first.stable_dt())
+    resumed = Simulation(case, state=first.state_dict())
+    for _ in range(10):
+        resumed.advance(resumed.stable_dt())
+    a, b = straight.state_dict(), resumed.state_dict()
+    for k in ("x", "y", "u", "v", "rho"):
+        assert np.array_equal(a["arrays"][k], b["arrays"][k]), k
+    assert (a["w_shift"], a["w_diff"], a["t"]) == (b["w_shift"], b["w_diff"], b["t"])
+    assert a["w_shift"] != 0.0
