@@ -434,3 +434,26 @@ def test_the_manifest_is_written_crash_safely_fsync_rename_directory_fsync(tmp_p
     assert [p.name for p in sw.out.iterdir()] == [MANIFEST_FILE]     # no temporary left
     m.write()
     assert read_manifest(sw.out)["runs"][1]["status"] == "finished"
+
+
+SHIPPED_SWEEPS = {"paper.yaml": 16, "paper_small.yaml": 16, "paper_matched.yaml": None,
+                  "long_stability.yaml": 4, "sweep_tiny.yaml": None, "schemes.yaml": 32,
+                  "schemes_re5000_hdx100.yaml": 8}
+
+
+@pytest.mark.parametrize("fname", sorted(SHIPPED_SWEEPS))
+def test_shipped_sweep_files_expand(fname):
+    from sphcli.sweep.spec import load_sweep
+
+    sw = load_sweep(ROOT / "cases" / fname)
+    if SHIPPED_SWEEPS[fname] is not None:
+        assert len(sw.runs) == SHIPPED_SWEEPS[fname]
+    assert len({r.name for r in sw.runs}) == len(sw.runs)
+
+
+def test_the_schemes_block_shares_the_whole_studys_run_names_and_cases():
+    from sphcli.sweep.spec import load_sweep
+
+    whole = {r.name: r.case for r in load_sweep(ROOT / "cases" / "schemes.yaml").runs}
+    block = load_sweep(ROOT / "cases" / "schemes_re5000_hdx100.yaml").runs
+    assert all(r.name in whole and whole[r.name] == r.case for r in block)
