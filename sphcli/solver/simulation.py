@@ -270,11 +270,14 @@ class Simulation:
                     c.shift_max, c.shift_correct, self.shift_size)
         self.w_shift += self._mechanical_energy() - em_before
 
+    def _energy_parts(self) -> tuple[float, float, float]:
+        """(E_k, E_p, E_c) of the fluid at the current state (docs/method.md §9.1)."""
+        c = self.c
+        return diag.energies(self.n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
+                             self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
+
     def _mechanical_energy(self) -> float:
-        c, n = self.c, self.n
-        ek, ep, ec = diag.energies(n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
-                                   self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
-        return ek + ep + ec
+        return sum(self._energy_parts())
 
     def _powers(self) -> tuple[float, float, float]:
         return self.power, self.power_wall, self.power_diff
@@ -306,10 +309,8 @@ class Simulation:
     def energies(self) -> dict[str, float]:
         """E_k, E_p, E_c (measured from rho0), the powers and works of the budget and the
         arrangement (docs/method.md §9.2, §7.3)."""
-        c, n = self.c, self.n
         self.ensure_derivatives()
-        ek, ep, ec = diag.energies(n, self.X, self.Y, self.U, self.V, self.RHO, self.m,
-                                   self.y_init, c.g, c.rho0, c.c0, c.eos, c.gamma)
+        ek, ep, ec = self._energy_parts()
         q_min, clustering = self.arrangement()
         return dict(t=self.t, Ek=ek, Ep=ep, Ec=ec, Pnu=self.power, Wnu=self.w_visc,
                     Pwall=self.power_wall, Wwall=self.w_wall, Pdiff=self.power_diff,
