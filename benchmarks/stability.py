@@ -1,58 +1,97 @@
-"""Largest stable CFL of RK4 with the scheme of docs/method.md §5 (README, Stability).
+"""Stability and accuracy map of the time step (README, Stability; docs/method.md §5.3).
 
-For each (kernel, H_dx, dx_h, Re, CFL) a run of `--periods` periods is made; it is "stable"
-when it finishes without the health check firing (NaN, a particle leaving the tank, or
-|rho/rho0 - 1| > 0.2) and its E_k(t_end)/E_k(0) is within 10 % of the CFL-smallest run's.
-The time step is dt = CFL * min(h, 2 dx)/(c0 + max|u|).
+For each (integrator, kernel, H_dx, dx_h, Re, CFL) one run of `--periods` periods (or the
+Re-dependent default: 5 at Re <= 1000, 20 above) is made. A run is "stable" when it finishes
+without the health check firing (NaN, a particle leaving the tank, |rho/rho0 - 1| > 0.2). For each
+stable run the table gives beta/beta_exact (E_k maxima, docs/method.md §9.3), its change against
+the same integrator's CFL = 1 run (or the smallest CFL given), the energy budget's residual
+(E_m - E_m(0) - W_nu - W_wall - W_diff, in % of E_m(0): the time integration's error),
+right-hand-side evaluations per wave period and wave periods per CPU-second (1 thread: the
+criterion of the issue, periods per second at equal beta).
 
-    python benchmarks/stability.py --H-dx 50 --dx-h 0.5 --cfl 1 1.5 2 2.5 3 --periods 5
+    python benchmarks/stability.py --integrator rk4 kdk --H-dx 25 50 --cfl 1 1.5 2 2.5
 """
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
+from pathlib import Path
 
-from sphcli.case import load_case
-from sphcli.solver.driver import run_case
-from sphcli.solver.simulation import UnstableRun
+CASE = Path(__file__).resolve().parents[1] / "cases" / "standing_wave.yaml"
+
+
+def one_run(integrator, kernel, H_dx, dx_h, Re, cfl, periods) -> dict:
+    from sphcli.analysis.summary import run_summary
+    from sphcli.case import load_case
+    from sphcli.solver.driver import run_case
+    from sphcli.solver.simulation import UnstableRun
+
+    case = load_case(str(CASE), [
+        f"time.integrator={integrator}", f"discretization.kernel={kernel}",
+        f"discretization.H_dx={H_dx}", f"discretization.dx_h={dx_h}", f"physics.Re={Re}",
+        f"time.cfl={cfl}", f"time.periods={periods}", "output.snapshot_every=100",
+        "output.energy_every=5"])
+    row = dict(integrator=integrator, kernel=kernel, H_dx=H_dx, dx_h=dx_h, Re=Re, cfl=cfl,
+               periods=periods, ac=cfl * min(case.h, 2 * case.dx) / case.dx)
+    cpu0 = time.process_time()
+    with tempfile.TemporaryDirectory() as d:
+        try:
+            s = run_case(case, d)
+        except UnstableRun as exc:
+            msg = str(exc)
+            row["outcome"] = ("blew up at " + msg.split(":")[0].replace("unstable at ", "")
+                              + " (" + msg.split(": ", 1)[1].split(" (")[0] + ")").replace("|", "/")
+            return row
+        cpu = time.process_time() - cpu0
+        sm = run_summary(d)
+    row.update(outcome="stable", beta=sm.get("beta_over_exact"),
+               residual=100 * (sm.get("time_integration_frac") or 0.0),
+               evals_per_period=s.rhs_evaluations / periods, periods_per_cpu_s=periods / cpu,
+               ek_ratio=sm.get("ek_ratio"))
+    return row
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--integrator", nargs="+", default=["rk4", "kdk"])
     ap.add_argument("--kernel", nargs="+", default=["wendland_c2", "renormalized_gaussian"])
-    ap.add_argument("--H-dx", type=int, nargs="+", default=[50])
+    ap.add_argument("--H-dx", type=int, nargs="+", default=[25, 50])
     ap.add_argument("--dx-h", type=float, nargs="+", default=[0.5])
-    ap.add_argument("--Re", type=float, nargs="+", default=[500.0])
-    ap.add_argument("--cfl", type=float, nargs="+", default=[1.0, 1.5, 2.0, 2.5, 3.0])
-    ap.add_argument("--periods", type=float, default=5.0)
+    ap.add_argument("--Re", type=float, nargs="+", default=[500.0, 5000.0])
+    ap.add_argument("--cfl", type=float, nargs="+", default=[1.0, 1.5, 2.0, 2.5])
+    ap.add_argument("--periods", type=float, default=None,
+                    help="run length (default: 5 periods at Re <= 1000, 20 above)")
     a = ap.parse_args()
-    print("| kernel | H/dx | dx/h | Re | CFL | dt c0/dx | outcome | E_k(end)/E_k(0) | wall (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for kernel in a.kernel:
-        for H_dx in a.H_dx:
-            for dx_h in a.dx_h:
-                for Re in a.Re:
-                    for cfl in sorted(a.cfl):
-                        case = load_case("cases/standing_wave.yaml", [
-                            f"discretization.kernel={kernel}", f"discretization.H_dx={H_dx}",
-                            f"discretization.dx_h={dx_h}", f"physics.Re={Re}",
-                            f"time.cfl={cfl}", f"time.periods={a.periods}",
-                            "output.snapshot_every=100", "output.energy_every=50"])
-                        t0 = time.perf_counter()
-                        with tempfile.TemporaryDirectory() as d:
-                            try:
-                                s = run_case(case, d)
-                                outcome, ratio = "stable", f"{s.ek_ratio:.4f}"
-                            except UnstableRun as exc:
-                                msg = str(exc)
-                                outcome = "blew up at " + msg.split(":")[0].replace("unstable at ", "")
-                                outcome += " (" + msg.split(": ", 1)[1].split(" (")[0] + ")"
-                                ratio = "-"
-                                outcome = outcome.replace("|", "\\|")
-                        ac = cfl * min(case.h, 2 * case.dx) / case.dx
-                        print(f"| {kernel} | {H_dx} | {dx_h} | {Re:g} | {cfl:g} | {ac:.2f} | "
-                              f"{outcome} | {ratio} | {time.perf_counter() - t0:.0f} |", flush=True)
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    print("| integrator | kernel | H/dx | dx/h | Re | T | CFL | dt c0/dx | outcome | β/β_exact "
+          "| Δβ vs CFL ref | budget residual (% E_m0) | evaluations / T | T per CPU-s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for integ in a.integrator:             # compile first: no run's CPU time holds numba's
+        for kernel in a.kernel:
+            one_run(integ, kernel, 25, a.dx_h[0], 500.0, 1.0, 0.01)
+    for integ in a.integrator:
+        for kernel in a.kernel:
+            for H_dx in a.H_dx:
+                for dx_h in a.dx_h:
+                    for Re in a.Re:
+                        periods = a.periods or (5.0 if Re <= 1000 else 20.0)
+                        ref = None
+                        for cfl in sorted(a.cfl):
+                            r = one_run(integ, kernel, H_dx, dx_h, Re, cfl, periods)
+                            cols = [integ, "WC2" if kernel == "wendland_c2" else "RGK", H_dx, dx_h,
+                                    f"{Re:g}", f"{periods:g}", f"{cfl:g}", f"{r['ac']:.2f}",
+                                    r["outcome"]]
+                            if r["outcome"] == "stable":
+                                ref = ref or r
+                                cols += [f"{r['beta']:.4f}",
+                                         f"{100 * (r['beta'] / ref['beta'] - 1):+.2f} %",
+                                         f"{r['residual']:+.3f}", f"{r['evals_per_period']:.0f}",
+                                         f"{r['periods_per_cpu_s']:.3g}"]
+                            else:
+                                cols += ["-"] * 5
+                            print("| " + " | ".join(str(c) for c in cols) + " |", flush=True)
 
 
 if __name__ == "__main__":

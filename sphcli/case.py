@@ -123,6 +123,8 @@ class TimeSettings(_Model):
 
     periods: float = _finite(3.0, gt=0, le=1000)
     cfl: float = _finite(1.0, gt=0, le=4)
+    # rk4: classical Runge-Kutta, 4 evaluations a step; kdk: kick-drift-kick, 2 (docs/method.md §5.3)
+    integrator: Literal["rk4", "kdk"] = "rk4"
 
 
 class Output(_Model):

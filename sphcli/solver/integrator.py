@@ -1,6 +1,7 @@
-"""Classical fourth-order Runge-Kutta on (x, y, u, v, rho) (docs/method.md §5.3), without allocation.
+"""Time integrators on (x, y, u, v, rho), without allocation (docs/method.md §5.3): classical
+fourth-order Runge-Kutta, and kick-drift-kick below.
 
-Per stage s with derivative k_s:  acc += w_acc k_s  and  z = z_base + dt_stage k_s,
+RK4: per stage s with derivative k_s:  acc += w_acc k_s  and  z = z_base + dt_stage k_s,
 with (w_acc, dt_stage) = (1, dt/2), (2, dt/2), (2, dt), then z = z_base + dt/6 acc.
 """
 import numba as nb
@@ -66,3 +67,49 @@ def save_base(n, F, base):
         base[2, i] = U[i]
         base[3, i] = V[i]
         base[4, i] = RHO[i]
+
+
+# -- kick-drift-kick (velocity Verlet with the density drifting beside the positions) ----------
+# docs/method.md §5.3: v += dt/2 a(r, rho);  r += dt/2 v;  rho += dt D(r, v);  r += dt/2 v;
+# v += dt/2 a(r, rho). Symplectic for the inviscid part (rho is a configuration variable of the
+# acoustic system, conjugate to v); one continuity and one momentum evaluation per step.
+
+@nb.njit(cache=True, parallel=True)
+def kick(n, F, du, dv, dt_kick):
+    """u, v += dt_kick (du, dv)."""
+    U = F[2]   # one view per statement (see rk4_stage)
+    V = F[3]
+    for i in nb.prange(n):
+        U[i] += dt_kick * du[i]
+        V[i] += dt_kick * dv[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def drift(n, F, dt_drift):
+    """x, y += dt_drift (u, v)."""
+    X = F[0]   # one view per statement (see rk4_stage)
+    Y = F[1]
+    U = F[2]
+    V = F[3]
+    for i in nb.prange(n):
+        X[i] += dt_drift * U[i]
+        Y[i] += dt_drift * V[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def drift_density(n, F, drho, dt):
+    """rho += dt drho."""
+    RHO = F[4]
+    for i in nb.prange(n):
+        RHO[i] += dt * drho[i]
+
+
+@nb.njit(cache=True, parallel=True)
+def closing_kick(n, F, base, a_keep, du, dv, dt):
+    """u^{n+1} = u^n + dt/2 (a^n + a^{n+1}): both half kicks from the step's start."""
+    U = F[2]   # one view per statement (see rk4_stage)
+    V = F[3]
+    s = 0.5 * dt
+    for i in nb.prange(n):
+        U[i] = base[2, i] + s * (a_keep[0, i] + du[i])
+        V[i] = base[3, i] + s * (a_keep[1, i] + dv[i])

@@ -17,7 +17,8 @@ from .density_gradient import (gather_density_gradient, ghost_density_gradient,
                                symmetric_density_gradient)
 from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity
-from .integrator import rk4_final, rk4_stage, save_base
+from .integrator import (closing_kick, drift, drift_density, kick, rk4_final, rk4_stage,
+                         save_base)
 from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
@@ -44,6 +45,7 @@ class Simulation:
         self.c: SolverConstants = constants_from_case(case)
         self.pc = pair_constants(self.c)      # the pair loops' scalars, one typed argument
         self.cfl = float(case.time.cfl)
+        self.kdk = case.time.integrator == "kdk"
         # "symmetric": each pair once, applied to both particles (fast path, default);
         # "gather": each particle sums over all its neighbours (the straightforward reference)
         self.symmetric = case.solver.pair_scheme == "symmetric"
@@ -223,8 +225,22 @@ class Simulation:
         return time_step(self.c, self.cfl, diag.max_speed(self.n, self.U, self.V))
 
     def advance(self, dt: float):
-        """One classical RK4 step of size dt; the works W_nu, W_wall, W_diff are integrated with
-        it, with the same weights."""
+        """One step of size dt of the case's integrator (docs/method.md §5.3), then the particle
+        shifting if it is on."""
+        if self.kdk:
+            self._advance_kdk(dt)
+        else:
+            self._advance_rk4(dt)
+        if self.c.shifting:
+            self._shift(dt)
+            self._k1_valid = False
+        self.t_prev = self.t
+        self.t += dt
+        self.step += 1
+
+    def _advance_rk4(self, dt: float):
+        """One classical RK4 step; the works W_nu, W_wall, W_diff are integrated with it, with
+        the same weights."""
         n, F = self.n, self.F
         self.ensure_derivatives()
         save_base(n, F, self.base)
@@ -240,12 +256,34 @@ class Simulation:
         self.w_visc += w[0]
         self.w_wall += w[1]
         self.w_diff += w[2]
-        if self.c.shifting:
-            self._shift(dt)
-        self.t_prev = self.t
-        self.t += dt
-        self.step += 1
         self._k1_valid = False
+
+    def _advance_kdk(self, dt: float):
+        """One kick-drift-kick step (docs/method.md §5.3): half kick with a^n = a(r^n, rho^n),
+        half drift, the continuity equation at the midpoint (r^{n+1/2}, u^{n+1/2}) for the
+        density, half drift, then a^{n+1} at (r^{n+1}, rho^{n+1}) and the closing half kick.
+        a^{n+1} is evaluated with the predicted u* = u^n + dt a^n, so that the viscous term sees
+        u^{n+1} to O(dt^2); it is the next step's a^n (kept: a step costs two evaluations).
+        W_nu and W_wall by the trapezoidal rule over the accelerations' powers, W_diff with the
+        midpoint's, as each is applied."""
+        n, F, a_keep = self.n, self.F, self.acc    # acc (RK4's) keeps a^n here
+        self.ensure_derivatives()
+        save_base(n, F, self.base)
+        p_nu0, p_wall0, _ = self._powers()
+        a_keep[0] = self.du
+        a_keep[1] = self.dv
+        kick(n, F, self.du, self.dv, 0.5 * dt)
+        drift(n, F, 0.5 * dt)
+        self.evaluate()                         # drho at (r^{n+1/2}, u^{n+1/2}, rho^n)
+        drift_density(n, self.F, self.drho, dt)
+        self.w_diff += dt * self.power_diff
+        drift(n, self.F, 0.5 * dt)
+        kick(n, self.F, a_keep[0], a_keep[1], 0.5 * dt)     # u* = u^n + dt a^n
+        self.evaluate()                         # a^{n+1} at (r^{n+1}, u*, rho^{n+1})
+        closing_kick(n, self.F, self.base, a_keep, self.du, self.dv, dt)
+        self.w_visc += 0.5 * dt * (p_nu0 + self.power)
+        self.w_wall += 0.5 * dt * (p_wall0 + self.power_wall)
+        self._k1_valid = True
 
     def _shift(self, dt: float):
         """Particle shifting after the step (docs/method.md §5.4); the change of E_m it makes is
@@ -334,6 +372,8 @@ class Simulation:
         arrays = {k: getattr(self, a)[:n] for k, a in
                   (("x", "X"), ("y", "Y"), ("u", "U"), ("v", "V"), ("rho", "RHO"), ("m", "m"))}
         arrays.update(y_init=self.y_init, xb=self.xb, yb=self.yb)
+        if self.kdk and self._k1_valid:   # the carried acceleration (it saw u^{n-1/2})
+            arrays.update(du=self.du, dv=self.dv, powers=np.array(self._powers()))
         if copy:
             arrays = {k: v.copy() for k, v in arrays.items()}
         return dict(arrays=arrays, t=self.t, step=self.step, w_visc=self.w_visc,
@@ -351,6 +391,10 @@ class Simulation:
         self._rebuild()
         self.X[:n], self.Y[:n] = a["x"], a["y"]
         self._prepare_stage()
+        if self.kdk and "du" in a:
+            self.du[:], self.dv[:] = a["du"], a["dv"]
+            self.power, self.power_wall, self.power_diff = (float(p) for p in a["powers"])
+            self._k1_valid = True
         self.t, self.step, self.w_visc = float(state["t"]), int(state["step"]), float(state["w_visc"])
         self.w_wall = float(state.get("w_wall", 0.0))
         self.w_diff = float(state.get("w_diff", 0.0))
