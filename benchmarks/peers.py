@@ -1,11 +1,14 @@
-"""sphwave beside PySPH on the same case and machine, in one go (anchors: ../shared/anchors).
+"""sphwave beside PySPH 1.0b2 on the same case and machine, in one go.
 
-Runs the PySPH standing-wave anchor (`standing_wave.py`, PySPH 1.0b2 with OpenMP) and sphwave at
-the same H/dx, then prints fluid particle right-hand-side evaluations per second for both and
-their ratio. PySPH is looked for in $PYSPH_VENV (default ~/.venv-pysph); without it the PySPH
-row is skipped with a message. Install it with
+Runs the project's PySPH case of the standing wave (`benchmarks/pysph_standing_wave.py`: PySPH's
+WCSPH with OpenMP, Wendland C2 at dx/h = 0.5, PEC, dt = 0.25 h/c0; its docstring gives the
+scheme) and sphwave at the same H/dx, in turns, then prints fluid particle right-hand-side
+evaluations per second for both and their ratio. PySPH is looked for in $PYSPH_VENV (default
+~/.venv-pysph); without it only sphwave is timed and the PySPH row is skipped with a one-line
+message. Install it with
     bash benchmarks/install_pysph.sh            # or: make pysph
 (plain `pip install pysph==1.0b2` no longer builds on Python 3.11 with numpy 2; the script says why).
+The first PySPH run also generates and compiles its extension (a minute or so, outside the timing).
 
     python benchmarks/peers.py --H-dx 100 --periods 0.1 --threads 2 --rounds 3
 """
@@ -21,20 +24,22 @@ import tempfile
 import time
 from pathlib import Path
 
-ANCHOR = Path(__file__).resolve().parents[1].parent / "shared" / "anchors" / "pysph" / "standing_wave.py"
+CASE = Path(__file__).resolve().with_name("pysph_standing_wave.py")
 
 
-def run_pysph(venv: Path, H_dx: int, periods: float, threads: int) -> dict | None:
+def pysph_python(venv: Path) -> Path | None:
+    """PySPH's python in `venv`, or None after a one-line 'skipped' message."""
     py = venv / "bin" / "python"
     if not py.exists():
         print(f"PySPH: skipped (no {py}; install PySPH 1.0b2 with `make pysph`)")
         return None
-    if not ANCHOR.exists():
-        print(f"PySPH: skipped (anchor case {ANCHOR} not found)")
-        return None
+    return py
+
+
+def run_pysph(py: Path, H_dx: int, periods: float, threads: int) -> dict | None:
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, OMP_NUM_THREADS=str(threads))
-        cmd = [str(py), str(ANCHOR), "--openmp", "--disable-output", "-d", d, "--N", str(H_dx),
+        cmd = [str(py), str(CASE), "--openmp", "--disable-output", "-d", d, "--H-dx", str(H_dx),
                "--periods", str(periods)]
         res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         if res.returncode != 0:
@@ -77,13 +82,16 @@ def main():
                                                            str(Path.home() / ".venv-pysph")))
     a = ap.parse_args()
     t0 = time.time()
+    py = pysph_python(Path(a.pysph_venv))
     ours, peers = [], []
     for _ in range(a.rounds):                  # in turns, so that machine noise hits both alike
         ours.append(run_sphwave(a.H_dx, a.periods, a.threads))
-        peer = run_pysph(Path(a.pysph_venv), a.H_dx, a.periods, a.threads)
-        if peer is None:
-            break
-        peers.append(peer)
+        if py is not None:
+            peer = run_pysph(py, a.H_dx, a.periods, a.threads)
+            if peer is None:
+                py = None                      # failed: its message is printed, go on without
+            else:
+                peers.append(peer)
 
     def median_row(rows):
         return {k: (statistics.median(r[k] for r in rows) if k != "code" else rows[0][k])
@@ -91,7 +99,8 @@ def main():
 
     rows = [median_row(ours)] + ([median_row(peers)] if peers else [])
     print(f"H/dx = {a.H_dx}, dx/h = 0.5, WC2, {a.threads} threads, {a.periods} periods per run, "
-          f"medians of {len(ours)} runs each, taken in turns")
+          + (f"medians of {len(ours)} runs each, taken in turns" if len(peers) in (0, len(ours))
+           else f"medians of {len(ours)} sphwave and {len(peers)} PySPH runs"))
     print("| code | fluid particle-evaluations/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|")
     for r in rows:
