@@ -10,6 +10,7 @@ right-hand-side evaluations per wave period and wave periods per CPU-second (1 t
 criterion of the issue, periods per second at equal beta).
 
     python benchmarks/stability.py --integrator rk4 kdk --H-dx 25 50 --cfl 1 1.5 2 2.5
+    python benchmarks/stability.py --criteria     # which limit of an adaptive step would bind
 """
 from __future__ import annotations
 
@@ -53,6 +54,34 @@ def one_run(integrator, kernel, H_dx, dx_h, Re, cfl, periods) -> dict:
     return row
 
 
+def criteria(H_dxs, dx_hs, Res):
+    """The three limits an adaptive step takes the least of (acoustic CFL h/(c0 + max|u|),
+    viscous 0.125 h^2/nu, force 0.25 sqrt(h/max|a|)), each over the acoustic one at CFL = 1, with
+    max|a| from the first evaluation of the initial state (the largest it gets before the lattice
+    settles) — the force limit here instead of the fixed 0.25 sqrt(h/g)."""
+    import numpy as np
+
+    from sphcli.case import load_case
+    from sphcli.solver.simulation import Simulation
+
+    print("| H/dx | dx/h | Re | viscous / acoustic | force / acoustic | max |a| / g |")
+    print("|---|---|---|---|---|---|")
+    for H_dx in H_dxs:
+        for dx_h in dx_hs:
+            for Re in Res:
+                case = load_case(str(CASE), [f"discretization.H_dx={H_dx}",
+                                             f"discretization.dx_h={dx_h}", f"physics.Re={Re}"])
+                sim = Simulation(case)
+                sim.ensure_derivatives()
+                c, n = sim.c, sim.n
+                amax = float(np.hypot(sim.du[:n], sim.dv[:n]).max())
+                ac = min(c.h, 2 * c.dx) / (c.c0 + float(np.hypot(sim.U[:n], sim.V[:n]).max()))
+                visc = 0.125 * c.h ** 2 / c.nu
+                force = 0.25 * (c.h / amax) ** 0.5
+                print(f"| {H_dx} | {dx_h} | {Re:g} | {visc / ac:.3g} | {force / ac:.3g} | "
+                      f"{amax / c.g:.3g} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--integrator", nargs="+", default=["rk4", "kdk"])
@@ -63,7 +92,11 @@ def main():
     ap.add_argument("--cfl", type=float, nargs="+", default=[1.0, 1.5, 2.0, 2.5])
     ap.add_argument("--periods", type=float, default=None,
                     help="run length (default: 5 periods at Re <= 1000, 20 above)")
+    ap.add_argument("--criteria", action="store_true", help="print the adaptive step's limits")
     a = ap.parse_args()
+    if a.criteria:
+        return criteria(a.H_dx if a.H_dx != [25, 50] else [25, 50, 100, 200, 400],
+                        a.dx_h if a.dx_h != [0.5] else [0.5, 0.222], a.Re)
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     print("| integrator | kernel | H/dx | dx/h | Re | T | CFL | dt c0/dx | outcome | β/β_exact "
           "| Δβ vs CFL ref | budget residual (% E_m0) | evaluations / T | T per CPU-s |")

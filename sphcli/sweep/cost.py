@@ -3,7 +3,8 @@ of a run, and the makespan of a sweep on parallel slots.
 
 ~1.0e6 particle-steps/s on 2 threads at dx/h = 0.5 (44 lattice neighbours), ~5x slower per
 particle-step at dx/h = 0.222 (248 neighbours): seconds per particle-step per thread =
-(NB_OFFSET + neighbours) / (NB_OFFSET + 44) / RATE_PER_THREAD.
+(NB_OFFSET + neighbours) / (NB_OFFSET + 44) / RATE_PER_THREAD, for RK4's four evaluations a
+step; kick-drift-kick makes two (docs/method.md §5.3).
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from ..case import Case
 
 RATE_PER_THREAD = 5.0e5
 NB_OFFSET = 7.0
+EVALUATIONS_PER_STEP = {"rk4": 4, "kdk": 2}
 UMAX_FACTOR = 0.09   # max |u| ~ 0.09 sqrt(gH) eps / 0.1 (0.0888 at eps 0.1: docs/method.md §2.1)
 
 
@@ -37,6 +39,7 @@ def estimate_run(case: Case, threads: int = 2) -> dict:
     nb = lattice_neighbours(case.discretization.dx_h)
     ps = case.n_fluid * steps
     per = (NB_OFFSET + nb) / (NB_OFFSET + 44.0) / (RATE_PER_THREAD * max(1, threads))
+    per *= EVALUATIONS_PER_STEP[case.time.integrator] / 4.0
     return dict(n_fluid=case.n_fluid, neighbours=nb, steps=steps, dt=dt,
                 particle_steps=float(ps), seconds=ps * per)
 
