@@ -1,0 +1,124 @@
+"""Memory locality: particle-evaluations/s on the initial lattice (0 T) and on a run's last state.
+
+At Re 5000 the lattice has dissolved by 20 T. This times the two states of one run, with the
+particles re-sorted into cell order at each list rebuild (`solver.sort_particles`) and without,
+in turns (each round is `--slices` slices of `--steps` steps of every set-up in turn, so that a
+busy machine's noise hits them alike), by the process's CPU time on 1 thread. One
+particle-evaluation is one pass of the whole right-hand side over one fluid particle
+(benchmarks/throughput.py); the ratios are medians of the per-round ratios. The table's last
+column, the median |i - j| over the stored fluid pairs, says how far apart in memory neighbours lie.
+
+    python benchmarks/locality.py --run RUN_DIR                # RUN_DIR: run.h5 + checkpoint.h5
+    python benchmarks/locality.py --run RUN_DIR --sort off     # before the option existed
+
+RUN_DIR is only read; copy it elsewhere first if a run may be writing to it.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sphcli.case import SolverSettings  # noqa: E402
+from sphcli.rundir.runfile import open_run  # noqa: E402
+from sphcli.solver.simulation import Simulation  # noqa: E402
+
+HAS_SORT = "sort_particles" in SolverSettings.model_fields
+
+
+def index_spread(sim: Simulation) -> float:
+    """Median |i - j| over the stored fluid pairs: how far apart in memory neighbours lie."""
+    n, start = sim.n, sim.nbr_start
+    owner = np.repeat(np.arange(n), np.diff(start))
+    j = sim.nbr[:start[n]].astype(np.int64)
+    fluid = j < n
+    return float(np.median(np.abs(j[fluid] - owner[fluid])))
+
+
+class Config:
+    """One (state, sorting) set-up, warmed up, timed in turns with the others."""
+
+    def __init__(self, label, case, state, sort, steps):
+        if HAS_SORT:
+            case = case.model_copy(update=dict(solver=case.solver.model_copy(
+                update=dict(sort_particles=sort))))
+        self.label, self.sort, self.steps = label, sort, steps
+        self.sim = Simulation(case, state=state)
+        self.t0 = self.sim.t / case.period
+        rebuilds = self.sim.rebuilds         # warm-up (and JIT on first use): two list rebuilds
+        while self.sim.rebuilds < rebuilds + 2:
+            self.sim.advance(self.sim.stable_dt())
+        self.rates = []
+        self.evals = self.cpu = 0.0
+        self.steps_done = self.rebuilds = 0
+
+    def time_slice(self):
+        sim = self.sim
+        ev0, rb0, t0 = sim.rhs_evaluations, sim.rebuilds, time.process_time()
+        for _ in range(self.steps):
+            sim.advance(sim.stable_dt())
+        self.cpu += time.process_time() - t0
+        self.evals += sim.n * (sim.rhs_evaluations - ev0)
+        self.rebuilds += sim.rebuilds - rb0
+        self.steps_done += self.steps
+
+    def end_round(self):
+        self.rates.append(self.evals / self.cpu)
+        self.evals = self.cpu = 0.0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run", required=True, help="run directory (run.h5 and checkpoint.h5)")
+    ap.add_argument("--rounds", type=int, default=9)
+    ap.add_argument("--slices", type=int, default=4, help="slices per round")
+    ap.add_argument("--steps", type=int, default=5, help="steps per slice")
+    ap.add_argument("--sort", nargs="+", default=["off", "on"] if HAS_SORT else ["off"],
+                    choices=["off", "on"])
+    a = ap.parse_args()
+    numba.set_num_threads(1)
+    run = open_run(a.run)
+    case, ck = run.case, run.checkpoint()
+    configs = [Config(label, case, state, s == "on", a.steps)
+               for label, state in (("0 T", None), ("last", ck["state"])) for s in a.sort]
+    print(f"{case.name}: {configs[0].sim.n} fluid particles, last state at "
+          f"{configs[-1].t0:.3g} T; {a.rounds} rounds of {a.slices} x {a.steps} steps per set-up, "
+          f"1 thread, process CPU time, numba {numba.__version__}")
+    for r in range(a.rounds):
+        for _ in range(a.slices):
+            for cfg in configs:
+                cfg.time_slice()
+        for cfg in configs:
+            cfg.end_round()
+        print(f"round {r + 1}: " + ", ".join(f"{c.label}/{'sorted' if c.sort else 'unsorted'} "
+                                             f"{c.rates[-1]:.3g}" for c in configs), flush=True)
+    print("| state | particles re-sorted | evaluations/s (median) | min – max | "
+          "pairs/particle | steps per list rebuild | median index distance of a fluid pair |")
+    print("|---|---|---|---|---|---|---|")
+    for c in configs:
+        print(f"| {c.t0:.3g} T | {'yes' if c.sort else 'no'} | {statistics.median(c.rates):.3g} | "
+              f"{min(c.rates):.3g} – {max(c.rates):.3g} | {c.sim.pairs / c.sim.n:.1f} | "
+              f"{c.steps_done / max(c.rebuilds, 1):.1f} | "
+              f"{index_spread(c.sim):.0f} |")
+    by = {(c.label, c.sort): c for c in configs}
+
+    def ratio(a_, b_):
+        rs = [x / y for x, y in zip(a_.rates, b_.rates)]
+        return f"{statistics.median(rs):.3f} ({min(rs):.3f} – {max(rs):.3f})"
+
+    for s in sorted({c.sort for c in configs}):
+        print(f"last / 0 T, {'sorted' if s else 'unsorted'}: "
+              f"{ratio(by['last', s], by['0 T', s])}")
+    if len({c.sort for c in configs}) == 2:
+        for label in ("0 T", "last"):
+            print(f"sorted / unsorted at {label}: {ratio(by[label, True], by[label, False])}")
+
+
+if __name__ == "__main__":
+    main()
