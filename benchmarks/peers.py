@@ -67,7 +67,9 @@ def run_sphwave(H_dx: int, periods: float, threads: int) -> dict:
                                                   "output.snapshot_every=100"])
     with tempfile.TemporaryDirectory() as d:
         s = run_case(case, d)
-    return dict(code="sphwave (RK4, dt = 2 dx/c0)", evals=s.evaluations_per_s,
+    t = case.time
+    dt = f"dt = {t.cfl * min(case.h, 2 * case.dx) / case.dx:g} dx/c0"
+    return dict(code=f"sphwave ({t.integrator.upper()}, {dt})", evals=s.evaluations_per_s,
                 pairs=s.pairs_per_s, period_s=s.wall_time / periods)
 
 

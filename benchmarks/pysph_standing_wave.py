@@ -48,7 +48,7 @@ try:                            # PySPH's venv; the numpy helpers below also wor
 except ImportError:             # (tests/test_peers.py imports them in sphwave's venv)
     Application = object
 
-# the case: SPEC part 0, sphwave's cases/standing_wave.yaml with PySPH's scheme
+# the case: docs/method.md §1, sphwave's cases/standing_wave.yaml with PySPH's scheme
 H, L, G, RHO0 = 1.0, 2.0, 9.81, 1000.0
 EPSILON, RE = 0.1, 500.0
 C0 = 10.0 * math.sqrt(G * H)

@@ -1,7 +1,7 @@
 """Solver throughput: particle-evaluations/s, particle-steps/s and pair interactions/s.
 
 One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
-included) over one fluid particle; RK4 does four per step. "One period" and "periods/hour" follow
+included) over one fluid particle; RK4 does four per step, KDK two (--integrator). "One period" and "periods/hour" follow
 from the measured evaluations/s and the steps per wave period at the default time step (the
 case's period over the stable dt at the timed state): they are derived from short timings, not
 from timing whole periods. Prints a Markdown table; each figure
@@ -22,6 +22,7 @@ import numba
 
 from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
+from sphcli.sweep.cost import EVALUATIONS_PER_STEP
 
 
 CLOCK = time.perf_counter     # --cpu-time: time.process_time
@@ -30,9 +31,11 @@ CLOCK = time.perf_counter     # --cpu-time: time.process_time
 class Config:
     """One (H/dx, dx/h, threads) set-up, warmed up, timed in turns with the others."""
 
-    def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps):
+    def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps, integrator="rk4"):
         numba.set_num_threads(threads)
-        self.case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
+        self.per_step = EVALUATIONS_PER_STEP[integrator]
+        self.case = load_case("cases/standing_wave.yaml", [f"time.integrator={integrator}",
+                                                           f"discretization.H_dx={H_dx}",
                                                            f"discretization.dx_h={dx_h}",
                                                            f"discretization.kernel={kernel}",
                                                            f"solver.pair_scheme={scheme}",
@@ -52,7 +55,7 @@ class Config:
         pairs = 0.0
         for _ in range(self.steps):
             sim.advance(sim.stable_dt())
-            pairs += 4.0 * sim.pairs
+            pairs += self.per_step * sim.pairs
         wall = CLOCK() - t0
         self.rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
         self.pair_rates.append(pairs / wall)
@@ -62,10 +65,10 @@ class Config:
         evals = statistics.median(self.rates)
         steps_per_period = self.case.period / sim.stable_dt()
         return dict(H_dx=self.H_dx, dx_h=self.dx_h, threads=self.threads, n=sim.n,
-                    neighbours=sim.pairs / sim.n, evals=evals, steps=evals / 4.0,
+                    neighbours=sim.pairs / sim.n, evals=evals, steps=evals / self.per_step,
                     pairs=statistics.median(self.pair_rates),
-                    period_s=steps_per_period * 4.0 * sim.n / evals,
-                    periods_per_hour=3600.0 * evals / (steps_per_period * 4.0 * sim.n))
+                    period_s=steps_per_period * self.per_step * sim.n / evals,
+                    periods_per_hour=3600.0 * evals / (steps_per_period * self.per_step * sim.n))
 
 
 def main():
@@ -80,6 +83,7 @@ def main():
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
+    ap.add_argument("--integrator", default="rk4", choices=sorted(EVALUATIONS_PER_STEP))
     ap.add_argument("--cpu-time", action="store_true",
                     help="time by the process's CPU time (1 thread: robust to a busy machine)")
     a = ap.parse_args()
@@ -88,9 +92,9 @@ def main():
         CLOCK = time.process_time
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
-          f"pair loop {a.scheme}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "
+          f"pair loop {a.scheme}, skin {a.skin} h; {a.integrator} at the case's CFL; medians of {a.repeats} timings taken in turns "
           f"(every set-up once per round, so that machine noise hits them alike)")
-    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps)
+    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, a.integrator)
                for dx_h in a.dx_h for H_dx in a.H_dx for th in a.threads]
     for _ in range(a.repeats):
         for cfg in configs:

@@ -1,4 +1,4 @@
-# The paper's run matrix (Macia et al. 2011; SPEC §1 and §11.6): Re = 500, 1000, 2000, 5000;
+# The paper's run matrix (Macia et al. 2011; docs/method.md §1): Re = 500, 1000, 2000, 5000;
 # H/dx = 400 (320 000 fluid particles); dx/h = 0.5 (44 neighbours) and 0.222 (248 neighbours);
 # Wendland C2 and the renormalised Gaussian; 20 wave periods. 16 runs: a cluster job.
 #   sphwave sweep cases/paper.yaml --dry-run                  # runs, steps, estimated cost

@@ -1,5 +1,5 @@
 # Same as standing_wave.yaml (Re = 500, H/dx = 50, dx/h = 0.5, 3 periods) with the renormalised Gaussian kernel (RGK).
-# Any key left out takes its default from sphcli/case.py (SPEC part 0).
+# Any key left out takes its default from sphcli/case.py (docs/method.md §1).
 name: standing_wave_re500_rgk
 physics:
   Re: 500
@@ -19,7 +19,7 @@ discretization:
   ghost_hydrostatic: true
 time:
   periods: 3.0
-  cfl: 1.0
+  cfl: 1.5             # RK4: stable to 2.0 at every point of the README's stability map
 output:
   energy_every: 10
   snapshot_every: 0.5   # in periods

@@ -5,6 +5,9 @@ from __future__ import annotations
 TESTED_DX_H_SHIFTING = 0.5      # Sun et al. (2017) set the free-surface thresholds for h = 2 dx
 DELTA_RANGE = (0.01, 0.2)       # Antuono et al. (2010) recommend delta = 0.1
 SMALLEST_TESTED_ETA2 = 1e-4     # eta^2 / h^2 measured in tests/test_operators.py
+# largest CFL stable at every point of the README's stability map (benchmarks/stability.py):
+# RK4 blew up from 2.4 (RGK, Re 500; WC2, Re 5000), KDK from 1.4 (RGK, Re 100, H/dx 20)
+STABLE_CFL = {"rk4": 2.0, "kdk": 1.2}
 
 
 def scheme_warnings(case) -> list[str]:
@@ -29,6 +32,11 @@ def scheme_warnings(case) -> list[str]:
         if not d.shifting.correct:
             out.append("particle shifting without the first-order correction moves particles "
                        "through the hydrostatic density field without updating it")
+    t = case.time
+    if t.cfl > STABLE_CFL[t.integrator]:
+        out.append(f"time.cfl {t.cfl:g} with the {t.integrator} integrator is beyond the largest "
+                   f"step stable everywhere in the README's stability map "
+                   f"({STABLE_CFL[t.integrator]:g}); the run may blow up")
     if d.viscous_eta2 < SMALLEST_TESTED_ETA2:
         out.append(f"viscous_eta2 {d.viscous_eta2:g} is below the smallest tested "
                    f"{SMALLEST_TESTED_ETA2:g}: close pairs may make the viscous term stiff")

@@ -122,7 +122,8 @@ class TimeSettings(_Model):
     """Run length and time-step safety factor."""
 
     periods: float = _finite(3.0, gt=0, le=1000)
-    cfl: float = _finite(1.0, gt=0, le=4)
+    # 1.5: the largest stable RK4 CFL is 2.0-2.4 over the README's stability map (margin >= 1.33)
+    cfl: float = _finite(1.5, gt=0, le=4)
     # rk4: classical Runge-Kutta, 4 evaluations a step; kdk: kick-drift-kick, 2 (docs/method.md §5.3)
     integrator: Literal["rk4", "kdk"] = "rk4"
 

@@ -147,8 +147,9 @@ def run_case(case, run_dir, *, resume: bool = False, overwrite: bool = False, pr
         hit = sim.t + dt >= t_next - 1e-9 * dt
         if hit:
             dt = t_next - sim.t
+        evals_before_step = sim.rhs_evaluations
         sim.advance(dt)
-        pairs_total += 4.0 * sim.pairs
+        pairs_total += (sim.rhs_evaluations - evals_before_step) * sim.pairs
         try:
             sim.check_health()
         except UnstableRun:
