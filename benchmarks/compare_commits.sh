@@ -2,7 +2,8 @@
 # Same-run throughput of two checkouts, alternating: OLD and NEW are directories holding a
 # checkout of this repository (e.g. made with `git worktree add --detach DIR COMMIT`).
 #   bash benchmarks/compare_commits.sh OLD NEW [rounds] [throughput.py options...]
-# Prints each round's particle-evaluations/s of both and the median ratio NEW/OLD per set-up.
+# Prints each round's particle-evaluations/s of both and the median ratio NEW/OLD per set-up,
+# then the time of one wave period at each side's default step (medians).
 # Both sides run NEW's benchmarks/throughput.py (so its options, e.g. --cpu-time, apply to both)
 # on their own sphcli (PYTHONPATH).
 set -euo pipefail
@@ -20,12 +21,12 @@ done
 import re, statistics, sys
 from pathlib import Path
 tmp, rounds = Path(sys.argv[1]), int(sys.argv[2])
-def rates(path):
+def rates(path, col=5):
     out = {}
     for line in path.read_text().splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) > 5 and re.fullmatch(r"\d+", cells[0] or "") :
-            out[(cells[0], cells[1], cells[2])] = float(cells[5].replace(" ", ""))
+        if len(cells) > 8 and re.fullmatch(r"\d+", cells[0] or "") :
+            out[(cells[0], cells[1], cells[2])] = float(cells[col].replace(" ", ""))
     return out
 runs = [(rates(tmp / f"old.{r}.md"), rates(tmp / f"new.{r}.md")) for r in range(1, rounds + 1)]
 print("| H/dx | dx/h | threads | old evaluations/s (median) | new (median) | new/old per round | median ratio |")
@@ -34,5 +35,14 @@ for key in runs[0][0]:
     o = [a[key] for a, _ in runs]; n = [b[key] for _, b in runs]
     ratios = [b / a for a, b in zip(o, n)]
     print(f"| {' | '.join(key)} | {statistics.median(o):.3g} | {statistics.median(n):.3g} | "
+          f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
+periods = [(rates(tmp / f"old.{r}.md", 8), rates(tmp / f"new.{r}.md", 8)) for r in range(1, rounds + 1)]
+print()
+print("| H/dx | dx/h | threads | one period (s), old | new | old/new per round | median speed-up |")
+print("|---|---|---|---|---|---|---|")
+for key in periods[0][0]:
+    o = [a[key] for a, _ in periods]; n = [b[key] for _, b in periods]
+    ratios = [a / b for a, b in zip(o, n)]
+    print(f"| {' | '.join(key)} | {statistics.median(o):.4g} | {statistics.median(n):.4g} | "
           f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
 PY

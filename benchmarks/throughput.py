@@ -22,7 +22,9 @@ import numba
 
 from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
-from sphcli.sweep.cost import EVALUATIONS_PER_STEP
+
+EVALUATIONS_PER_STEP = {"rk4": 4, "kdk": 2}   # as sphcli.sweep.cost (kept here so that an old
+                                              # checkout's sphcli runs this script too)
 
 
 CLOCK = time.perf_counter     # --cpu-time: time.process_time
@@ -34,8 +36,8 @@ class Config:
     def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps, integrator="rk4"):
         numba.set_num_threads(threads)
         self.per_step = EVALUATIONS_PER_STEP[integrator]
-        self.case = load_case("cases/standing_wave.yaml", [f"time.integrator={integrator}",
-                                                           f"discretization.H_dx={H_dx}",
+        extra = [] if integrator == "rk4" else [f"time.integrator={integrator}"]
+        self.case = load_case("cases/standing_wave.yaml", extra + [f"discretization.H_dx={H_dx}",
                                                            f"discretization.dx_h={dx_h}",
                                                            f"discretization.kernel={kernel}",
                                                            f"solver.pair_scheme={scheme}",
