@@ -33,13 +33,15 @@ def assert_one_line_error(exc: CaseError, *needles: str) -> None:
 # ---------------------------------------------------------------- defaults and derived values
 
 
-def test_defaults_match_spec_part0():
+def test_defaults_are_those_of_the_method_document():
+    """docs/method.md §1 (the case), §5.3 (the step: RK4 at CFL 1.5, from the README's map)."""
     c = Case()
     p, d = c.physics, c.discretization
     assert (p.Re, p.epsilon, p.H, p.L, p.g, p.rho0, p.c0_factor, p.eos) == (500, 0.1, 1, None, 9.81, 1000, 10, "linear")
     assert (d.kernel, d.H_dx, d.dx_h, d.viscous_term) == ("wendland_c2", 50, 0.5, "monaghan")
     assert c.diffusion_delta == 0.0          # density diffusion off
-    assert d.ghost_hydrostatic is True and c.time.periods == 3 and c.time.cfl == 1
+    assert d.ghost_hydrostatic is True and c.time.periods == 3
+    assert (c.time.cfl, c.time.integrator) == (1.5, "rk4")
     assert c.name == "standing_wave"
 
 

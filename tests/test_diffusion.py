@@ -12,8 +12,10 @@ from sphcli.solver.simulation import Simulation
 
 
 def make_case(form, *extra, H_dx=20, dx_h=0.5):
+    # CFL 1: the step the tolerances below were measured at (RK4's budget error goes as dt^4:
+    # 0.015 % of E_m(0) at CFL 1, 0.067 % at the default 1.5)
     return load_case("cases/standing_wave.yaml", [
-        f"discretization.H_dx={H_dx}", f"discretization.dx_h={dx_h}",
+        "time.cfl=1.0", f"discretization.H_dx={H_dx}", f"discretization.dx_h={dx_h}",
         f"discretization.density_diffusion={{form: {form}, delta: 0.1}}", *extra])
 
 

@@ -16,8 +16,9 @@ SURFACE_TOL = 1e-2
 
 
 def make_case(*extra, H_dx=20, shifting="{form: sun2017}"):
+    # CFL 1: the step the tolerances below were measured at (see tests/test_diffusion.py)
     return load_case("cases/standing_wave.yaml", [
-        f"discretization.H_dx={H_dx}", f"discretization.shifting={shifting}", *extra])
+        "time.cfl=1.0", f"discretization.H_dx={H_dx}", f"discretization.shifting={shifting}", *extra])
 
 
 def advance(sim, periods):

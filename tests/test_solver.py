@@ -112,9 +112,11 @@ def test_optimised_path_gives_the_trajectories_of_the_straightforward_one(kernel
     """Optimised (symmetric pair loop, Verlet list with skin 0.2h reused over ~10 steps) vs
     straightforward (gather over all neighbours, list rebuilt at every stage): 100 RK4 steps
     agree to round-off (measured max difference ~1e-15 m in position, 1e-13 in velocity)."""
-    fast = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel))
+    fast = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel,
+                                time__cfl=1.0))       # 100 steps = 0.28 T at CFL 1
     plain = Simulation(make_case(discretization__H_dx=16, discretization__kernel=kernel,
-                                 solver__neighbour_skin=0, solver__pair_scheme="gather"))
+                                 solver__neighbour_skin=0, solver__pair_scheme="gather",
+                                 time__cfl=1.0))
     x0, ek0 = fast.X[:fast.n].copy(), fast.energies()["Ek"]
     for _ in range(100):
         dt = fast.stable_dt()

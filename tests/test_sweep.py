@@ -211,13 +211,14 @@ def test_dry_run_json_lists_every_run_with_parameters_and_cost(tmp_path):
 
 
 def test_cost_estimate_follows_steps_per_period_and_lattice_neighbours():
-    """Steps per period ~ 3.55 c0_factor H_dx / 2 (dt = 2dx/c0 at CFL 1) for both dx/h."""
+    """Steps per period ~ 3.55 c0_factor H_dx / (2 CFL) (dt = 2 CFL dx/c0) for both dx/h."""
     assert lattice_neighbours(0.5) == 44 and lattice_neighbours(2 / 9) == 248
     for dx_h in (0.5, 0.222):
         sw = sweep_from_dict({"base": {"discretization": {"H_dx": 50, "dx_h": dx_h},
                                        "time": {"periods": 5}}}, "s.yaml")
         est = estimate_run(sw.runs[0].case, threads=2)
-        assert est["steps"] / 5 == pytest.approx(3.55 * 10 * 50 / 2, rel=0.02)
+        cfl = sw.runs[0].case.time.cfl
+        assert est["steps"] / 5 == pytest.approx(3.55 * 10 * 50 / (2 * cfl), rel=0.02)
         assert est["n_fluid"] == 5000
     fast = estimate_run(sweep_from_dict({"base": {"discretization": {"H_dx": 50}}}, "s").runs[0].case)
     slow = estimate_run(sweep_from_dict({"base": {"discretization": {"H_dx": 50, "dx_h": 0.222}}},
