@@ -25,8 +25,9 @@ def test_short_viscous_run_has_the_linear_period_and_decay_rate(tmp_path_factory
     beta (E_k maxima fit) / beta_exact = 1.048 (WC2), 1.006 (RGK). Tolerances: 2 % on the
     period (the issue's bound), 7 % on the decay rate.
     """
-    case, run = _viscous_run(tmp_path_factory, kernel, [
-        "physics.Re=100", "discretization.H_dx=40", "time.periods=2", "output.energy_every=2"])
+    case, run = _viscous_run(tmp_path_factory, kernel, [       # CFL 1: as measured
+        "physics.Re=100", "discretization.H_dx=40", "time.periods=2", "output.energy_every=2",
+        "time.cfl=1.0"])
     p, e = case.physics, run.energy
     fit = fit_ek_maxima(e["t"], e["Ek"], case.period)
     assert fit.n_points == 3
