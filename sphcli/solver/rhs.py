@@ -289,7 +289,7 @@ def symmetric_rhs(F, n, nbr_start, nbr, pc, GR, drho, du, dv, bounds, offsets, b
                   scratch):
     """Same result as `gather_rhs` (to round-off) from a half list; returns (number of
     directed interactions, counted as in `gather_rhs`, P_nu, P_wall, P_diff). scratch: one
-    (5, longest list) work array per chunk, for the vectorised path."""
+    (rhs_vectorised.SCRATCH_ROWS, longest list) work array per chunk, for the vectorised path."""
     pairs = _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, power_chunk,
                                    scratch)
     p_diff = _finish_symmetric(F, n, pc, bounds, offsets, buf, drho, du, dv)

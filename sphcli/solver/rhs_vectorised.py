@@ -1,13 +1,18 @@
 """The vectorised path of the symmetric pair loop (sphcli.solver.rhs._accumulate_pairs_once):
 Wendland C2 without density diffusion, either viscous term. Particle i's pairs in three passes
-(gather the differences, a branch-free arithmetic pass that LLVM vectorises, the sums and the
-scatter), with the scalar loop's expressions in its order, so that the results are the same bit
-for bit (tests/test_pair_loops.py)."""
+(gather the differences of the pairs within the support, compacted; a branch-free arithmetic
+pass that LLVM vectorises; the sums and the scatter), with the scalar loop's expressions in its
+order, so that the results are the same bit for bit (tests/test_pair_loops.py)."""
 import math
 
 import numba as nb
+import numpy as np
 
 from ..kernels import WENDLAND_C2
+
+# Rows of the per-chunk scratch (solver.simulation allocates (chunks, SCRATCH_ROWS, longest + 16)):
+# the five pair differences, overwritten by the five pair terms (`wc2_block`), and j.
+SCRATCH_ROWS = 6
 
 
 @nb.njit(cache=True, inline="always")
@@ -72,26 +77,35 @@ def pairs_of_vectorised(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, 
                          Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
                          npair, power, wall):
     """Particle i's pairs in three passes over its list: gather the differences into the
-    chunk's scratch T (scalar), the pair arithmetic (`wc2_block`, vectorised), then the sums
-    and the scatter to the partners' rows of buf (scalar), in the scalar loop's order. Returns
-    the chunk's running (directed interactions, viscous power / kvisc, wall power) with i's
-    pairs added, in the scalar loop's order."""
+    chunk's scratch T (scalar), keeping only the pairs within the support, in the list's order
+    (written always, the write index advanced by r2 < r2_support: no branch, and j in row 5);
+    the pair arithmetic (`wc2_block`, vectorised); then the sums and the scatter to the
+    partners' rows of buf (scalar), in the scalar loop's order. Returns the chunk's running
+    (directed interactions, viscous power / kvisc, wall power) with i's pairs added, in the
+    scalar loop's order.
+
+    The compaction matters once the lattice has dissolved: a per-pair `if r2 >= r2_support`
+    in the sums pass (1 in 5 listed pairs lies beyond 2h) then follows no pattern and
+    mispredicts (benchmarks/pairloop_ab.py)."""
     k0 = nbr_start[i]
     m = nbr_start[i + 1] - k0
+    J = T.view(np.int64)                         # row 5: j (the other rows' bits are floats)
+    w = 0
     for t in range(m):
         j = nbr[k0 + t]
-        T[0, t] = xi - Xa[j]
-        T[1, t] = yi - Ya[j]
-        T[2, t] = ui - Ua[j]
-        T[3, t] = vi - Va[j]
-        T[4, t] = pi_ + Pa[j]
-    wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
+        rx = xi - Xa[j]
+        ry = yi - Ya[j]
+        T[0, w] = rx
+        T[1, w] = ry
+        T[2, w] = ui - Ua[j]
+        T[3, w] = vi - Va[j]
+        T[4, w] = pi_ + Pa[j]
+        J[5, w] = j
+        w += 1 if rx * rx + ry * ry < r2_support else 0   # r2 as wc2_block computes it
+    wc2_block(w, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
     s0 = s1 = s2 = 0.0
-    for t in range(m):
-        f = T[4, t]
-        if f == 0.0:                             # beyond the support
-            continue
-        j = nbr[k0 + t]
+    for t in range(w):
+        j = J[5, t]
         vj = VOLa[j]
         s = T[0, t]
         fx = T[1, t]
@@ -108,6 +122,7 @@ def pairs_of_vectorised(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, 
             power += voli * vj * T[3, t]
         else:                                    # ghost pair: recomputed as the scalar loop does
             npair += 1
+            f = T[4, t]
             rx = xi - Xa[j]
             ry = yi - Ya[j]
             gx = f * rx
@@ -116,9 +131,9 @@ def pairs_of_vectorised(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, 
             vij = vi - Va[j]
             r2 = rx * rx + ry * ry
             if morris:
-                w = f * r2 / (r2 + eta2)
-                wx = w * uij
-                wy = w * vij
+                w_ = f * r2 / (r2 + eta2)
+                wx = w_ * uij
+                wy = w_ * vij
             else:
                 pij = (uij * rx + vij * ry) / (r2 + eta2)
                 wx = pij * gx

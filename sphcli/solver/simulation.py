@@ -23,6 +23,7 @@ from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
+from .rhs_vectorised import SCRATCH_ROWS
 from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
                        symmetric_shift_sums)
 from .stage import prepare_stage
@@ -80,7 +81,7 @@ class Simulation:
             self.bounds = np.zeros(chunks + 1, np.int64)
             self.offsets = np.zeros(chunks + 1, np.int64)
             self.buf = np.zeros((0, (5 if self.antuono else 4) if self.c.delta > 0.0 else 3))
-            self.scratch = np.zeros((chunks, 5, 0))  # per chunk: one list's pair terms (rhs.py)
+            self.scratch = np.zeros((chunks, SCRATCH_ROWS, 0))  # per chunk: one list's pair terms
         else:
             self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
@@ -158,7 +159,7 @@ class Simulation:
             self.buf = np.zeros((int(1.05 * self.offsets[-1]) + 64, cols))
         longest = int(np.diff(self.nbr_start).max()) if self.n else 0
         if self.scratch.shape[0] != chunks or self.scratch.shape[2] < longest:
-            self.scratch = np.zeros((chunks, 5, longest + 16))
+            self.scratch = np.zeros((chunks, SCRATCH_ROWS, longest + 16))
 
     def _grow_ghosts(self):
         n, extra = self.n, self.parent.size
