@@ -28,21 +28,19 @@ def rates(path, col=5):
         if len(cells) > 8 and re.fullmatch(r"\d+", cells[0] or "") :
             out[(cells[0], cells[1], cells[2])] = float(cells[col].replace(" ", ""))
     return out
-runs = [(rates(tmp / f"old.{r}.md"), rates(tmp / f"new.{r}.md")) for r in range(1, rounds + 1)]
-print("| H/dx | dx/h | threads | old evaluations/s (median) | new (median) | new/old per round | median ratio |")
-print("|---|---|---|---|---|---|---|")
-for key in runs[0][0]:
-    o = [a[key] for a, _ in runs]; n = [b[key] for _, b in runs]
-    ratios = [b / a for a, b in zip(o, n)]
-    print(f"| {' | '.join(key)} | {statistics.median(o):.3g} | {statistics.median(n):.3g} | "
-          f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
-periods = [(rates(tmp / f"old.{r}.md", 8), rates(tmp / f"new.{r}.md", 8)) for r in range(1, rounds + 1)]
+def table(col, header, ratio, fmt):
+    runs = [(rates(tmp / f"old.{r}.md", col), rates(tmp / f"new.{r}.md", col))
+            for r in range(1, rounds + 1)]
+    print(header)
+    print("|---|---|---|---|---|---|---|")
+    for key in runs[0][0]:
+        o = [a[key] for a, _ in runs]; n = [b[key] for _, b in runs]
+        ratios = [ratio(a, b) for a, b in zip(o, n)]
+        print(f"| {' | '.join(key)} | {statistics.median(o):{fmt}} | {statistics.median(n):{fmt}} | "
+              f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
+table(5, "| H/dx | dx/h | threads | old evaluations/s (median) | new (median) | new/old per round "
+      "| median ratio |", lambda a, b: b / a, ".3g")
 print()
-print("| H/dx | dx/h | threads | one period (s), old | new | old/new per round | median speed-up |")
-print("|---|---|---|---|---|---|---|")
-for key in periods[0][0]:
-    o = [a[key] for a, _ in periods]; n = [b[key] for _, b in periods]
-    ratios = [a / b for a, b in zip(o, n)]
-    print(f"| {' | '.join(key)} | {statistics.median(o):.4g} | {statistics.median(n):.4g} | "
-          f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
+table(8, "| H/dx | dx/h | threads | one period (s), old | new | old/new per round "
+      "| median speed-up |", lambda a, b: a / b, ".4g")
 PY

@@ -5,9 +5,8 @@ import pytest
 
 from sphcli.case import load_case
 from sphcli.kernels import grad_factor, kernel_info
-from sphcli.solver.equilibrium import hydrostatic_residual, still_case, wall_force
+from sphcli.solver.equilibrium import hydrostatic_residual, still_tank_drift, wall_force
 from sphcli.solver.rhs import SUPPORT_Q2
-from sphcli.solver.simulation import Simulation
 
 KERNELS = ["wendland_c2", "renormalized_gaussian"]
 DX_H = [0.5, 0.222]
@@ -53,18 +52,8 @@ def test_still_tank_stays_still_for_one_period(kernel, dx_h):
     """Measured (H/dx 20, Re 5000, 1 T): bottom-row mean displacement |dy| <= 8.4e-3 dx (RGK,
     0.222; the others <= 6e-4 dx); max |u| over all particles 0.7e-3..5.9e-3 sqrt(gH), set by
     the surface layer settling (the wave's own speed is 0.089 sqrt(gH))."""
-    case = still_case(make_case(kernel, dx_h, H_dx=20, physics__Re=5000, time__periods=1))
-    sim = Simulation(case)
-    n, c = sim.n, sim.c
-    y0 = sim.Y[:n].copy()
-    bottom = y0 < y0.min() + 0.5 * c.dx
-    umax = 0.0
-    while sim.t < case.period:
-        sim.advance(sim.stable_dt())
-        sim.check_health()
-        umax = max(umax, float(np.hypot(sim.U[:n], sim.V[:n]).max()))
-    assert abs((sim.Y[:n] - y0)[bottom].mean()) < 0.02 * c.dx
-    assert umax < 0.02 * np.sqrt(c.g * c.H)
+    dy_bottom, umax = still_tank_drift(make_case(kernel, dx_h, H_dx=20, physics__Re=5000))
+    assert dy_bottom < 0.02 and umax < 0.02
 
 
 @pytest.mark.parametrize("kernel", KERNELS)

@@ -6,7 +6,7 @@ import pytest
 from sphcli import theory
 from sphcli.analysis.energy import fit_ek_maxima
 from sphcli.case import load_case
-from sphcli.solver.equilibrium import still_case
+from sphcli.solver.equilibrium import still_tank_drift
 from sphcli.solver.simulation import Simulation
 
 
@@ -86,18 +86,8 @@ def test_kdk_decays_as_rk4_with_fewer_evaluations_and_closes_the_budget(kernel, 
 def test_kdk_still_tank_stays_still(one_thread):
     """As tests/test_equilibrium.py for RK4 (H/dx 20, Re 5000, 1 T, WC2): bottom row mean |dy| <
     0.02 dx, max |u| < 0.02 sqrt(gH)."""
-    case = still_case(_case("kdk", 1.2, physics__Re=5000, time__periods=1))
-    sim = Simulation(case)
-    n, c = sim.n, sim.c
-    y0 = sim.Y[:n].copy()
-    bottom = y0 < y0.min() + 0.5 * c.dx
-    umax = 0.0
-    while sim.t < case.period:
-        sim.advance(sim.stable_dt())
-        sim.check_health()
-        umax = max(umax, float(np.hypot(sim.U[:n], sim.V[:n]).max()))
-    assert abs((sim.Y[:n] - y0)[bottom].mean()) < 0.02 * c.dx
-    assert umax < 0.02 * np.sqrt(c.g * c.H)
+    dy_bottom, umax = still_tank_drift(_case("kdk", 1.2, physics__Re=5000))
+    assert dy_bottom < 0.02 and umax < 0.02
 
 
 def test_kdk_resumes_bit_for_bit_from_its_state(one_thread):

@@ -13,6 +13,22 @@ def still_case(case):
     return case.model_copy(update={"physics": physics})
 
 
+def still_tank_drift(case, periods: float = 1.0) -> tuple[float, float]:
+    """A still tank run for `periods`: (mean vertical displacement of the bottom row / dx,
+    largest particle speed on the way / sqrt(gH)) — both zero in discrete equilibrium
+    (docs/method.md §6.3)."""
+    sim = Simulation(still_case(case))
+    n, c = sim.n, sim.c
+    y0 = sim.Y[:n].copy()
+    bottom = y0 < y0.min() + 0.5 * c.dx
+    umax = 0.0
+    while sim.t < periods * case.period:
+        sim.advance(sim.stable_dt())
+        sim.check_health()
+        umax = max(umax, float(np.hypot(sim.U[:n], sim.V[:n]).max()))
+    return abs(float((sim.Y[:n] - y0)[bottom].mean())) / c.dx, umax / np.sqrt(c.g * c.H)
+
+
 def hydrostatic_residual(case) -> dict:
     """Vertical acceleration (pressure + gravity) of a still tank at t = 0, in units of g.
 
