@@ -1,15 +1,15 @@
 """Memory locality: particle-evaluations/s on the initial lattice (0 T) and on a run's last state.
 
-At Re 5000 the lattice has dissolved by 20 T. This times the two states of one run, with the
-particles re-sorted into cell order at each list rebuild (`solver.sort_particles`) and without,
-in turns (each round is `--slices` slices of `--steps` steps of every set-up in turn, so that a
+At Re 5000 the lattice has dissolved by 20 T. This times the two states of one run in turns
+(and, in a checkout that has the `solver.sort_particles` option — tried and dropped, README
+Performance — with the particles re-sorted into cell order at each list rebuild and without) (each round is `--slices` slices of `--steps` steps of every set-up in turn, so that a
 busy machine's noise hits them alike), by the process's CPU time on 1 thread. One
 particle-evaluation is one pass of the whole right-hand side over one fluid particle
 (benchmarks/throughput.py); the ratios are medians of the per-round ratios. The table's last
 column, the median |i - j| over the stored fluid pairs, says how far apart in memory neighbours lie.
 
     python benchmarks/locality.py --run RUN_DIR                # RUN_DIR: run.h5 + checkpoint.h5
-    python benchmarks/locality.py --run RUN_DIR --sort off     # before the option existed
+    python benchmarks/locality.py --run RUN_DIR --sort off     # without the option
 
 RUN_DIR is only read; copy it elsewhere first if a run may be writing to it.
 """
