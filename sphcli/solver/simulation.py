@@ -373,7 +373,7 @@ class Simulation:
         arrays = {k: getattr(self, a)[:n] for k, a in
                   (("x", "X"), ("y", "Y"), ("u", "U"), ("v", "V"), ("rho", "RHO"), ("m", "m"))}
         arrays.update(y_init=self.y_init, xb=self.xb, yb=self.yb)
-        if self.kdk and self._k1_valid:   # the carried acceleration (it saw u^{n-1/2})
+        if self.kdk and self._k1_valid:   # the carried a^n (evaluated with the predicted u*)
             arrays.update(du=self.du, dv=self.dv, powers=np.array(self._powers()))
         if copy:
             arrays = {k: v.copy() for k, v in arrays.items()}
