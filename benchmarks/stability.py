@@ -27,6 +27,7 @@ def one_run(integrator, kernel, H_dx, dx_h, Re, cfl, periods) -> dict:
     from sphcli.analysis.summary import run_summary
     from sphcli.case import load_case
     from sphcli.solver.driver import run_case
+    from sphcli.solver.integrator import EVALUATIONS_PER_STEP
     from sphcli.solver.simulation import UnstableRun
 
     case = load_case(str(CASE), [
@@ -49,7 +50,8 @@ def one_run(integrator, kernel, H_dx, dx_h, Re, cfl, periods) -> dict:
         sm = run_summary(d)
     row.update(outcome="stable", beta=sm.get("beta_over_exact"),
                residual=100 * (sm.get("time_integration_frac") or 0.0),
-               evals_per_period=s.rhs_evaluations / periods, periods_per_cpu_s=periods / cpu,
+               evals_per_period=s.steps * EVALUATIONS_PER_STEP[integrator] / periods,
+               periods_per_cpu_s=periods / cpu,
                ek_ratio=sm.get("ek_ratio"))
     return row
 

@@ -1,10 +1,11 @@
 """Solver throughput: particle-evaluations/s, particle-steps/s and pair interactions/s.
 
 One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
-included) over one fluid particle; RK4 does four per step, KDK two (--integrator). "One period" and "periods/hour" follow
-from the measured evaluations/s and the steps per wave period at the default time step (the
-case's period over the stable dt at the timed state): they are derived from short timings, not
-from timing whole periods. Prints a Markdown table; each figure
+included) over one fluid particle; RK4 does four per step, KDK one and a pass of the continuity
+equation alone (--integrator; docs/method.md §5.3). "One period" and "periods/hour" follow from
+the measured particle-steps/s and the steps per wave period at the time step (the case's
+period over the stable dt at the timed state, at the case's CFL or --cfl): they are derived
+from short timings, not from timing whole periods. Prints a Markdown table; each figure
 is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
 in turns (round-robin), so that the shared machine's noise hits them alike and their ratios hold.
 
@@ -23,8 +24,7 @@ import numba
 from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
-EVALUATIONS_PER_STEP = {"rk4": 4, "kdk": 2}   # as sphcli.sweep.cost (kept here so that an old
-                                              # checkout's sphcli runs this script too)
+INTEGRATORS = ("kdk", "rk4")
 
 
 CLOCK = time.perf_counter     # --cpu-time: time.process_time
@@ -33,10 +33,11 @@ CLOCK = time.perf_counter     # --cpu-time: time.process_time
 class Config:
     """One (H/dx, dx/h, threads) set-up, warmed up, timed in turns with the others."""
 
-    def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps, integrator="rk4"):
+    def __init__(self, H_dx, dx_h, threads, kernel, scheme, skin, steps, integrator="rk4",
+                 cfl=None):
         numba.set_num_threads(threads)
-        self.per_step = EVALUATIONS_PER_STEP[integrator]
         extra = [] if integrator == "rk4" else [f"time.integrator={integrator}"]
+        extra += [] if cfl is None else [f"time.cfl={cfl}"]
         self.case = load_case("cases/standing_wave.yaml", extra + [f"discretization.H_dx={H_dx}",
                                                            f"discretization.dx_h={dx_h}",
                                                            f"discretization.kernel={kernel}",
@@ -48,7 +49,7 @@ class Config:
         self.steps = steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
         for _ in range(2):                   # warm-up (and JIT on first use)
             self.sim.advance(self.sim.stable_dt())
-        self.rates, self.pair_rates = [], []
+        self.rates, self.step_rates, self.pair_rates = [], [], []
 
     def time_once(self):
         sim = self.sim
@@ -56,21 +57,23 @@ class Config:
         ev0, t0 = sim.rhs_evaluations, CLOCK()
         pairs = 0.0
         for _ in range(self.steps):
+            e0 = sim.rhs_evaluations
             sim.advance(sim.stable_dt())
-            pairs += self.per_step * sim.pairs
+            pairs += (sim.rhs_evaluations - e0) * sim.pairs
         wall = CLOCK() - t0
         self.rates.append(sim.n * (sim.rhs_evaluations - ev0) / wall)
+        self.step_rates.append(sim.n * self.steps / wall)
         self.pair_rates.append(pairs / wall)
 
     def result(self) -> dict:
         sim = self.sim
-        evals = statistics.median(self.rates)
+        steps = statistics.median(self.step_rates)
         steps_per_period = self.case.period / sim.stable_dt()
         return dict(H_dx=self.H_dx, dx_h=self.dx_h, threads=self.threads, n=sim.n,
-                    neighbours=sim.pairs / sim.n, evals=evals, steps=evals / self.per_step,
+                    neighbours=sim.pairs / sim.n, evals=statistics.median(self.rates), steps=steps,
                     pairs=statistics.median(self.pair_rates),
-                    period_s=steps_per_period * self.per_step * sim.n / evals,
-                    periods_per_hour=3600.0 * evals / (steps_per_period * self.per_step * sim.n))
+                    period_s=steps_per_period * sim.n / steps,
+                    periods_per_hour=3600.0 * steps / (steps_per_period * sim.n))
 
 
 def main():
@@ -85,7 +88,8 @@ def main():
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
-    ap.add_argument("--integrator", default="rk4", choices=sorted(EVALUATIONS_PER_STEP))
+    ap.add_argument("--integrator", default="rk4", choices=INTEGRATORS)
+    ap.add_argument("--cfl", type=float, default=None, help="time.cfl (default: the case's)")
     ap.add_argument("--cpu-time", action="store_true",
                     help="time by the process's CPU time (1 thread: robust to a busy machine)")
     a = ap.parse_args()
@@ -94,9 +98,9 @@ def main():
         CLOCK = time.process_time
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
-          f"pair loop {a.scheme}, skin {a.skin} h; {a.integrator} at the case's CFL; medians of {a.repeats} timings taken in turns "
+          f"pair loop {a.scheme}, skin {a.skin} h; {a.integrator} at CFL {a.cfl or 'of the case'}; medians of {a.repeats} timings taken in turns "
           f"(every set-up once per round, so that machine noise hits them alike)")
-    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, a.integrator)
+    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, a.integrator, a.cfl)
                for dx_h in a.dx_h for H_dx in a.H_dx for th in a.threads]
     for _ in range(a.repeats):
         for cfg in configs:

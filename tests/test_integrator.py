@@ -69,18 +69,21 @@ def _decay_and_budget(kernel, integrator, cfl):
     beta = fit.beta / theory.exact_beta(p.Re, p.H, p.g, case.L)
     em = lambda d: d["Ek"] + d["Ep"] + d["Ec"]                      # noqa: E731
     residual = (em(e) - em(e0) - e["Wnu"] - e["Wwall"] - e["Wdiff"]) / em(e0)
-    return beta, residual, sim.rhs_evaluations
+    return beta, residual, sim.rhs_evaluations, sim.continuity_evaluations, sim.step
 
 
 @pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian"])
 def test_kdk_decays_as_rk4_with_fewer_evaluations_and_closes_the_budget(kernel, one_thread):
     """Measured residuals of the budget (fraction of E_m(0)) over 2.25 T: KDK at CFL 1.2 3.0e-4
     (WC2), 3.7e-4 (RGK), from the trapezoidal works (README, Stability)."""
-    beta_rk4, res_rk4, evals_rk4 = _decay_and_budget(kernel, "rk4", 1.0)
-    beta_kdk, res_kdk, evals_kdk = _decay_and_budget(kernel, "kdk", 1.2)
+    beta_rk4, res_rk4, evals_rk4, cont_rk4, steps_rk4 = _decay_and_budget(kernel, "rk4", 1.0)
+    beta_kdk, res_kdk, evals_kdk, cont_kdk, steps_kdk = _decay_and_budget(kernel, "kdk", 1.2)
     assert beta_kdk == pytest.approx(beta_rk4, rel=KDK_VS_RK4)
     assert abs(res_kdk) < 6e-4 and abs(res_rk4) < 1e-4
-    assert evals_kdk < 0.45 * evals_rk4               # 2 per step at 1.2x the step: 0.42
+    # per step: RK4 four full evaluations; KDK one and one continuity-only pass
+    assert (evals_rk4, cont_rk4) == (4 * steps_rk4 + 1, 0)     # +1: the energies at the end
+    assert (evals_kdk, cont_kdk) == (steps_kdk + 1, steps_kdk)   # +1: a^0
+    assert steps_kdk < 0.85 * steps_rk4               # 1.2x the step (+ the energy samples' cuts)
 
 
 def test_kdk_still_tank_stays_still(one_thread):

@@ -141,3 +141,26 @@ def test_vectorised_path_is_bit_identical(viscous, chunks):
     assert out[True][0] == out[False][0] > 0
     np.testing.assert_array_equal(out[True][1], out[False][1])
     np.testing.assert_array_equal(out[True][2], out[False][2])
+
+
+@pytest.mark.parametrize("option", ["default", "molteni", "antuono", "all"])
+@pytest.mark.parametrize("chunks", [1, 3])
+@pytest.mark.parametrize("vectorise", [True, False])
+def test_continuity_pass_gives_the_full_evaluations_density_rate_bit_for_bit(option, chunks,
+                                                                            vectorise):
+    """The kick-drift-kick midpoint's continuity-only pass (sphcli.solver.continuity) sums what
+    the full symmetric loop sums for drho/dt, in its order: drho and P_diff are the same bit for
+    bit, on a moved state, through the vectorised path (Wendland C2, no diffusion) and the
+    scalar one."""
+    sim = Simulation(case(OPTIONS[option]))
+    sim.pc = sim.pc._replace(vectorise=vectorise)
+    force_chunks(sim, chunks)
+    for _ in range(5):
+        sim.advance(sim.stable_dt())
+    sim.evaluate()
+    drho, p_diff = sim.drho.copy(), sim.power_diff
+    sim.drho[:] = np.nan
+    sim.evaluate_continuity()
+    assert np.abs(drho).max() > 0 and (p_diff != 0.0) == (option != "default")
+    np.testing.assert_array_equal(sim.drho, drho)
+    assert sim.power_diff == p_diff

@@ -6,6 +6,11 @@ with (w_acc, dt_stage) = (1, dt/2), (2, dt/2), (2, dt), then z = z_base + dt/6 a
 """
 import numba as nb
 
+# Cost of a step in full right-hand-side evaluations: RK4 four; KDK one, and the midpoint's
+# continuity-only pass (sphcli.solver.continuity), measured at 0.60-0.71 of a full one
+# (H/dx 50-100, dx/h 0.5 and 0.222, both kernels, 1 thread): 1.7.
+EVALUATIONS_PER_STEP = {"rk4": 4.0, "kdk": 1.7}
+
 
 @nb.njit(cache=True, parallel=True)
 def rk4_stage(n, F, du, dv, drho, base, acc, w_acc, dt_stage, first):
@@ -72,7 +77,8 @@ def save_base(n, F, base):
 # -- kick-drift-kick (velocity Verlet with the density drifting beside the positions) ----------
 # docs/method.md §5.3: v += dt/2 a(r, rho);  r += dt/2 v;  rho += dt D(r, v);  r += dt/2 v;
 # v += dt/2 a(r, rho). Symplectic for the inviscid part (rho is a configuration variable of the
-# acoustic system, conjugate to v); one continuity and one momentum evaluation per step.
+# acoustic system, conjugate to v); a step evaluates the continuity equation alone at the
+# midpoint and the full right-hand side at the end.
 
 @nb.njit(cache=True, parallel=True)
 def kick(n, F, du, dv, dt_kick):

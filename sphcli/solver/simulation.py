@@ -13,6 +13,7 @@ import numpy as np
 
 from . import diagnostics as diag
 from .constants import DIFF_ANTUONO, SolverConstants, constants_from_case, time_step
+from .continuity import symmetric_continuity
 from .density_gradient import (gather_density_gradient, ghost_density_gradient,
                                symmetric_density_gradient)
 from .eos import update_pressure_and_volume
@@ -86,7 +87,8 @@ class Simulation:
             self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
         self.rebuilds = 0
-        self.rhs_evaluations = 0
+        self.rhs_evaluations = 0          # full evaluations (continuity and momentum)
+        self.continuity_evaluations = 0   # continuity alone (the kick-drift-kick midpoint)
         self._k1_valid = False
         # powers of the energy budget at the current state (docs/method.md §9.2)
         self.power = self.power_wall = self.power_diff = 0.0
@@ -203,6 +205,20 @@ class Simulation:
         self.power, self.power_wall, self.power_diff = (float(p) for p in out[1:])
         self.rhs_evaluations += 1
 
+    def evaluate_continuity(self):
+        """drho/dt alone at the current state (and self.power_diff), the same bit for bit as
+        `evaluate` gives (the symmetric loop; the gather reference evaluates in full)."""
+        if not self.symmetric:
+            self.evaluate()
+            return
+        self._refresh()
+        if self.antuono:
+            self._density_gradients()
+        self.power_diff = float(symmetric_continuity(
+            self.F, self.n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.bounds,
+            self.offsets, self.buf, self.scratch))
+        self.continuity_evaluations += 1
+
     def _density_gradients(self):
         """(grad rho)^L of fluid and ghosts for the consistent diffusion."""
         c, n, F = self.c, self.n, self.F
@@ -264,7 +280,8 @@ class Simulation:
         half drift, the continuity equation at the midpoint (r^{n+1/2}, u^{n+1/2}) for the
         density, half drift, then a^{n+1} at (r^{n+1}, rho^{n+1}) and the closing half kick.
         a^{n+1} is evaluated with the predicted u* = u^n + dt a^n, so that the viscous term sees
-        u^{n+1} to O(dt^2); it is the next step's a^n (kept: a step costs two evaluations).
+        u^{n+1} to O(dt^2); it is the next step's a^n (kept: a step costs one full evaluation
+        and one of the continuity equation alone).
         W_nu and W_wall by the trapezoidal rule over the accelerations' powers, W_diff with the
         midpoint's, as each is applied."""
         n, F, a_keep = self.n, self.F, self.acc    # acc (RK4's) keeps a^n here
@@ -275,7 +292,7 @@ class Simulation:
         a_keep[1] = self.dv
         kick(n, F, self.du, self.dv, 0.5 * dt)
         drift(n, F, 0.5 * dt)
-        self.evaluate()                         # drho at (r^{n+1/2}, u^{n+1/2}, rho^n)
+        self.evaluate_continuity()              # drho at (r^{n+1/2}, u^{n+1/2}, rho^n)
         drift_density(n, self.F, self.drho, dt)
         self.w_diff += dt * self.power_diff
         drift(n, self.F, 0.5 * dt)

@@ -4,17 +4,17 @@ of a run, and the makespan of a sweep on parallel slots.
 ~1.0e6 particle-steps/s on 2 threads at dx/h = 0.5 (44 lattice neighbours), ~5x slower per
 particle-step at dx/h = 0.222 (248 neighbours): seconds per particle-step per thread =
 (NB_OFFSET + neighbours) / (NB_OFFSET + 44) / RATE_PER_THREAD, for RK4's four evaluations a
-step; kick-drift-kick makes two (docs/method.md §5.3).
+step; a kick-drift-kick step costs 1.7 of them (solver.integrator.EVALUATIONS_PER_STEP).
 """
 from __future__ import annotations
 
 import math
 
 from ..case import Case
+from ..solver.integrator import EVALUATIONS_PER_STEP
 
 RATE_PER_THREAD = 5.0e5
 NB_OFFSET = 7.0
-EVALUATIONS_PER_STEP = {"rk4": 4, "kdk": 2}
 UMAX_FACTOR = 0.09   # max |u| ~ 0.09 sqrt(gH) eps / 0.1 (0.0888 at eps 0.1: docs/method.md §2.1)
 
 
