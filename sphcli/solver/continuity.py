@@ -21,8 +21,9 @@ from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y, chunk_row
 def _wc2_continuity_of(i, n, xi, yi, ui, vi, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va, VOLa,
                        r2_support, inv_h, sigma_h4, T, buf, ii):
     """Particle i's pairs, Wendland C2 without diffusion, in three passes as
-    rhs_vectorised.pairs_of_vectorised: gather (compacted to the support), the arithmetic
-    (vectorised), the sum and the scatter."""
+    rhs_vectorised.pairs_of_vectorised: gather r_ij (compacted to the support), grad W
+    (vectorised), then u_ij . grad W, the sum and the scatter. Gathering u_ij too (as the full
+    loop does) measured 5 % slower (same-process A/B, H/dx 100 and dx/h 0.222)."""
     k0 = nbr_start[i]
     m = nbr_start[i + 1] - k0
     J = T.view(np.int64)
@@ -33,8 +34,6 @@ def _wc2_continuity_of(i, n, xi, yi, ui, vi, voli, o, lo, nbr_start, nbr, Xa, Ya
         ry = yi - Ya[j]
         T[0, w] = rx
         T[1, w] = ry
-        T[2, w] = ui - Ua[j]
-        T[3, w] = vi - Va[j]
         J[5, w] = j
         w += 1 if rx * rx + ry * ry < r2_support else 0
     for t in range(w):
@@ -43,11 +42,12 @@ def _wc2_continuity_of(i, n, xi, yi, ui, vi, voli, o, lo, nbr_start, nbr, Xa, Ya
         r2 = rx * rx + ry * ry
         a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
         f = sigma_h4 * (-5.0 * a * a * a)         # kernels.grad_factor, Wendland C2
-        T[0, t] = T[2, t] * (f * rx) + T[3, t] * (f * ry)     # u_ij . grad_i W_ij
+        T[0, t] = f * rx                          # grad_i W_ij
+        T[1, t] = f * ry
     s0 = 0.0
     for t in range(w):
         j = J[5, t]
-        s = T[0, t]
+        s = (ui - Ua[j]) * T[0, t] + (vi - Va[j]) * T[1, t]    # u_ij . grad_i W_ij
         s0 += s * VOLa[j]
         if j < n:
             buf[o + j - lo, 0] += s * voli
