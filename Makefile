@@ -30,7 +30,7 @@ demo: $(STAMP)
 	$(BIN)/sphwave analyze energy $(OUT)
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/throughput.py --H-dx 25 50 100 200 400 --dx-h 0.5 --threads 1 2
+	$(BIN)/python benchmarks/throughput.py --H-dx 25 50 100 200 400 --dx-h 0.5 --threads 1 2 --integrator rk4 kdk@1.2
 	$(BIN)/python benchmarks/throughput.py --H-dx 50 100 --dx-h 0.5 0.222 --threads 1 2
 	$(BIN)/python benchmarks/startup_memory.py --H-dx 100 200 400
 

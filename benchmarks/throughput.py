@@ -2,15 +2,17 @@
 
 One "particle-evaluation" is one pass of the full right-hand side (ghosts and neighbour search
 included) over one fluid particle; RK4 does four per step, KDK one and a pass of the continuity
-equation alone (--integrator; docs/method.md §5.3). "One period" and "periods/hour" follow from
+equation alone (--integrator; docs/method.md §5.3: its evaluations/s and pair interactions/s
+count the full evaluations, its steps/s all). "One period" and "periods/hour" follow from
 the measured particle-steps/s and the steps per wave period at the time step (the case's
-period over the stable dt at the timed state, at the case's CFL or --cfl): they are derived
+period over the stable dt at the timed state, at the case's CFL or the one named: kdk@1.2): they are derived
 from short timings, not from timing whole periods. Prints a Markdown table; each figure
 is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
 in turns (round-robin), so that the shared machine's noise hits them alike and their ratios hold.
 
     python benchmarks/throughput.py                      # H_dx 50 100 200, dx_h 0.5 0.222, 1 and 2 threads
     python benchmarks/throughput.py --H-dx 100 --dx-h 0.5 --threads 2
+    python benchmarks/throughput.py --H-dx 400 --integrator rk4 kdk@1.2   # both, in turns
 """
 from __future__ import annotations
 
@@ -25,6 +27,14 @@ from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
 INTEGRATORS = ("kdk", "rk4")
+
+
+def integrator_spec(text: str) -> tuple[str, float | None]:
+    """'rk4' or 'kdk@1.2' -> (integrator, CFL or None for the case's)."""
+    name, _, cfl = text.partition("@")
+    if name not in INTEGRATORS:
+        raise argparse.ArgumentTypeError(f"integrator {name!r}: one of {', '.join(INTEGRATORS)}")
+    return name, float(cfl) if cfl else None
 
 
 CLOCK = time.perf_counter     # --cpu-time: time.process_time
@@ -44,6 +54,7 @@ class Config:
                                                            f"solver.pair_scheme={scheme}",
                                                            f"solver.neighbour_skin={skin}"])
         self.H_dx, self.dx_h, self.threads = H_dx, dx_h, threads
+        self.label = f"{integrator} @ {self.case.time.cfl:g}"
         self.sim = Simulation(self.case)
         n = self.sim.n
         self.steps = steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
@@ -70,6 +81,7 @@ class Config:
         steps = statistics.median(self.step_rates)
         steps_per_period = self.case.period / sim.stable_dt()
         return dict(H_dx=self.H_dx, dx_h=self.dx_h, threads=self.threads, n=sim.n,
+                    integrator=self.label,
                     neighbours=sim.pairs / sim.n, evals=statistics.median(self.rates), steps=steps,
                     pairs=statistics.median(self.pair_rates),
                     period_s=steps_per_period * sim.n / steps,
@@ -88,8 +100,8 @@ def main():
                     help="pair loop: symmetric (default) or gather (the straightforward one)")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
-    ap.add_argument("--integrator", default="rk4", choices=INTEGRATORS)
-    ap.add_argument("--cfl", type=float, default=None, help="time.cfl (default: the case's)")
+    ap.add_argument("--integrator", type=integrator_spec, nargs="+", default=[("rk4", None)],
+                    help="rk4, kdk, or with a CFL: kdk@1.2 (default: rk4 at the case's CFL)")
     ap.add_argument("--cpu-time", action="store_true",
                     help="time by the process's CPU time (1 thread: robust to a busy machine)")
     a = ap.parse_args()
@@ -98,19 +110,22 @@ def main():
         CLOCK = time.process_time
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
-          f"pair loop {a.scheme}, skin {a.skin} h; {a.integrator} at CFL {a.cfl or 'of the case'}; medians of {a.repeats} timings taken in turns "
+          f"pair loop {a.scheme}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "
           f"(every set-up once per round, so that machine noise hits them alike)")
-    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, a.integrator, a.cfl)
-               for dx_h in a.dx_h for H_dx in a.H_dx for th in a.threads]
+    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, name, cfl)
+               for dx_h in a.dx_h for H_dx in a.H_dx for name, cfl in a.integrator
+               for th in a.threads]
     for _ in range(a.repeats):
         for cfg in configs:
             cfg.time_once()
-    print("| H/dx | dx/h | threads | particles | pairs/particle | particle-evaluations/s | "
-          "particle-steps/s | pair interactions/s | one period (s) | periods/hour |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| H/dx | dx/h | integrator @ CFL | threads | particles | pairs/particle | "
+          "particle-evaluations/s | particle-steps/s | pair interactions/s | one period (s) | "
+          "periods/hour |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     results = [cfg.result() for cfg in configs]
     for r in results:
-        print(f"| {r['H_dx']} | {r['dx_h']} | {r['threads']} | {r['n']} | {r['neighbours']:.1f} | "
+        print(f"| {r['H_dx']} | {r['dx_h']} | {r['integrator']} | {r['threads']} | {r['n']} | "
+              f"{r['neighbours']:.1f} | "
               f"{r['evals']:.3g} | {r['steps']:.3g} | {r['pairs']:.3g} | "
               f"{r['period_s']:.3g} | {r['periods_per_hour']:.3g} |", flush=True)
     print_summaries(results)
@@ -118,27 +133,32 @@ def main():
 
 def print_summaries(results: list[dict]):
     """Thread speed-up per size, and per-particle cost against the median over the sizes."""
-    by = {(r["dx_h"], r["H_dx"], r["threads"]): r for r in results}
-    for (dx_h, H_dx, th), r in sorted(by.items()):
-        one = by.get((dx_h, H_dx, 1))
+    by = {(r["dx_h"], r["H_dx"], r["integrator"], r["threads"]): r for r in results}
+    for (dx_h, H_dx, integ, th), r in sorted(by.items()):
+        one = by.get((dx_h, H_dx, integ, 1))
         if th > 1 and one:
-            print(f"speed-up 1 -> {th} threads, H/dx {H_dx}, dx/h {dx_h}: "
-                  f"{r['evals'] / one['evals']:.2f}x")
+            print(f"speed-up 1 -> {th} threads, H/dx {H_dx}, dx/h {dx_h}, {integ}: "
+                  f"{r['steps'] / one['steps']:.2f}x")
+    for (dx_h, H_dx, integ, th), r in sorted(by.items()):
+        for (dx_h2, H_dx2, other, th2), q in sorted(by.items()):
+            if (dx_h2, H_dx2, th2) == (dx_h, H_dx, th) and other < integ:
+                print(f"one period, {other} / {integ} (H/dx {H_dx}, dx/h {dx_h}, {th} threads): "
+                      f"{q['period_s'] / r['period_s']:.2f}")
     groups = {}
     for r in results:
-        groups.setdefault((r["dx_h"], r["threads"]), []).append(r)
-    for (dx_h, th), rs in sorted(groups.items()):
+        groups.setdefault((r["dx_h"], r["integrator"], r["threads"]), []).append(r)
+    for (dx_h, integ, th), rs in sorted(groups.items()):
         if len(rs) < 3:
             continue
         med = statistics.median(r["evals"] for r in rs)
         rel = ", ".join(f"H/dx {r['H_dx']}: {med / r['evals']:.2f}" for r in rs)
         worst = max(abs(med / r["evals"] - 1.0) for r in rs)
-        print(f"cost per particle-evaluation / median (dx/h {dx_h}, {th} threads): {rel} "
+        print(f"cost per particle-evaluation / median (dx/h {dx_h}, {integ}, {th} threads): {rel} "
               f"(largest departure {100 * worst:.0f} %)")
     groups = {}
     for r in results:
-        groups.setdefault((r["H_dx"], r["threads"]), []).append(r)
-    for (H_dx, th), rs in sorted(groups.items()):
+        groups.setdefault((r["H_dx"], r["integrator"], r["threads"]), []).append(r)
+    for (H_dx, integ, th), rs in sorted(groups.items()):
         if len(rs) == 2:
             lo, hi = sorted(rs, key=lambda r: r["dx_h"])
             print(f"pair interactions/s at dx/h {lo['dx_h']} / at {hi['dx_h']} (H/dx {H_dx}, "
