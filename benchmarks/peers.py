@@ -11,6 +11,7 @@ message. Install it with
 The first PySPH run also generates and compiles its extension (a minute or so, outside the timing).
 
     python benchmarks/peers.py --H-dx 100 --periods 0.1 --threads 2 --rounds 3
+    python benchmarks/peers.py --integrator rk4 kdk@1.2      # (the default) each beside PySPH
 """
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ def run_pysph(py: Path, H_dx: int, periods: float, threads: int) -> dict | None:
                 pairs=r["pair_interactions_per_s"], period_s=period_s)
 
 
-def run_sphwave(H_dx: int, periods: float, threads: int) -> dict:
+def run_sphwave(H_dx: int, periods: float, threads: int, integrator: str = "rk4") -> dict:
+    """One sphwave run; integrator 'rk4', or with a CFL 'kdk@1.2' (default: the case's)."""
     import numba
 
     from sphcli.case import load_case
@@ -62,9 +64,12 @@ def run_sphwave(H_dx: int, periods: float, threads: int) -> dict:
     warm = load_case("cases/standing_wave.yaml", ["discretization.H_dx=10", "time.periods=0.05"])
     with tempfile.TemporaryDirectory() as d:
         run_case(warm, d)                          # JIT / cache load outside the timing
+    name, _, cfl = integrator.partition("@")
     case = load_case("cases/standing_wave.yaml", [f"discretization.H_dx={H_dx}",
                                                   f"time.periods={periods}",
-                                                  "output.snapshot_every=100"])
+                                                  "output.snapshot_every=100",
+                                                  f"time.integrator={name}"]
+                     + ([f"time.cfl={cfl}"] if cfl else []))
     with tempfile.TemporaryDirectory() as d:
         s = run_case(case, d)
     t = case.time
@@ -80,14 +85,17 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=3,
                     help="sphwave and PySPH run in turns this many times; medians are quoted")
+    ap.add_argument("--integrator", nargs="+", default=["rk4", "kdk@1.2"],
+                    help="sphwave's integrators, each run in turn: rk4, kdk, or with a CFL kdk@1.2")
     ap.add_argument("--pysph-venv", default=os.environ.get("PYSPH_VENV",
                                                            str(Path.home() / ".venv-pysph")))
     a = ap.parse_args()
     t0 = time.time()
     py = pysph_python(Path(a.pysph_venv))
-    ours, peers = [], []
+    ours, peers = {k: [] for k in a.integrator}, []
     for _ in range(a.rounds):                  # in turns, so that machine noise hits both alike
-        ours.append(run_sphwave(a.H_dx, a.periods, a.threads))
+        for k in a.integrator:
+            ours[k].append(run_sphwave(a.H_dx, a.periods, a.threads, k))
         if py is not None:
             peer = run_pysph(py, a.H_dx, a.periods, a.threads)
             if peer is None:
@@ -99,19 +107,20 @@ def main():
         return {k: (statistics.median(r[k] for r in rows) if k != "code" else rows[0][k])
                 for k in rows[0]}
 
-    rows = [median_row(ours)] + ([median_row(peers)] if peers else [])
+    rows = [median_row(v) for v in ours.values()] + ([median_row(peers)] if peers else [])
     print(f"H/dx = {a.H_dx}, dx/h = 0.5, WC2, {a.threads} threads, {a.periods} periods per run, "
-          + (f"medians of {len(ours)} runs each, taken in turns" if len(peers) in (0, len(ours))
-           else f"medians of {len(ours)} sphwave and {len(peers)} PySPH runs"))
+          + (f"medians of {a.rounds} runs each, taken in turns" if len(peers) in (0, a.rounds)
+           else f"medians of {a.rounds} sphwave and {len(peers)} PySPH runs"))
     print("| code | fluid particle-evaluations/s | pair interactions/s | one period (s) |")
     print("|---|---|---|---|")
     for r in rows:
         print(f"| {r['code']} | {r['evals']:.3g} | {r['pairs']:.3g} | {r['period_s']:.3g} |")
-    if peers:
-        each = ", ".join(f"{o['evals'] / p['evals']:.2f}" for o, p in zip(ours, peers))
-        print(f"ratio sphwave/PySPH: {rows[0]['evals'] / rows[1]['evals']:.2f}x per evaluation "
-              f"(each round: {each}), {rows[1]['period_s'] / rows[0]['period_s']:.2f}x per wave "
-              f"period")
+    for k, runs in (ours.items() if peers else ()):
+        mine, peer = median_row(runs), rows[-1]
+        each = ", ".join(f"{p['period_s'] / o['period_s']:.2f}" for o, p in zip(runs, peers))
+        print(f"ratio sphwave ({k}) / PySPH: {mine['evals'] / peer['evals']:.2f}x per full "
+              f"evaluation, {peer['period_s'] / mine['period_s']:.2f}x per wave period (each "
+              f"round: {each})")
     print(f"({time.time() - t0:.0f} s)", file=sys.stderr)
 
 if __name__ == "__main__":
