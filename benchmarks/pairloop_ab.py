@@ -24,6 +24,8 @@ the functions' docstrings):
             compiled here without the scalar path beside it)
   b_idx     after the arithmetic pass, the in-range positions compacted into row 4 (one store a
             pair); the sums pass reads the rows at those positions
+  f32       b_gather with float32 pair geometry and arithmetic, float64 sums (not bit-identical:
+            the check prints its relative error instead)
 """
 from __future__ import annotations
 
@@ -392,6 +394,88 @@ def pairs_b_idx(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, 
     return npair, power, wall
 
 
+@nb.njit(inline="always")
+def pairs_f32(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
+              Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
+              npair, power, wall):
+    """float32 pair geometry, float64 sums (issue 12's option): b_gather with a float32
+    scratch (j in row 5 as int32 bits), the differences rounded to float32 in the gather pass
+    and the arithmetic pass in float32 (twice the lanes of a vector register); the sums, the
+    scatter and the ghost terms in float64. Not bit-identical (run with --no-check; the
+    relative change of the sums is printed)."""
+    k0 = nbr_start[i]
+    m = nbr_start[i + 1] - k0
+    TI = T.view(np.int32)
+    w = 0
+    for t in range(m):
+        j = nbr[k0 + t]
+        rx = xi - Xa[j]
+        ry = yi - Ya[j]
+        T[0, w] = rx
+        T[1, w] = ry
+        T[2, w] = ui - Ua[j]
+        T[3, w] = vi - Va[j]
+        T[4, w] = pi_ + Pa[j]
+        TI[5, w] = j
+        w += 1 if rx * rx + ry * ry < r2_support else 0
+    ih = np.float32(inv_h)
+    sh = np.float32(sigma_h4)
+    kv = np.float32(kvisc)
+    e2 = np.float32(eta2)
+    half = np.float32(0.5)
+    one = np.float32(1.0)
+    five = np.float32(-5.0)
+    for t in range(w):
+        rx = T[0, t]
+        ry = T[1, t]
+        uij = T[2, t]
+        vij = T[3, t]
+        ps = T[4, t]
+        r2 = rx * rx + ry * ry
+        a = one - half * (np.sqrt(r2) * ih)
+        f = sh * (five * a * a * a)
+        gx = f * rx
+        gy = f * ry
+        sp = uij * gx + vij * gy
+        if morris:
+            wm = f * r2 / (r2 + e2)
+            T[1, t] = kv * (wm * uij) - ps * gx
+            T[2, t] = kv * (wm * vij) - ps * gy
+            T[3, t] = wm * (uij * uij + vij * vij)
+        else:
+            pij = (uij * rx + vij * ry) / (r2 + e2)
+            T[1, t] = kv * (pij * gx) - ps * gx
+            T[2, t] = kv * (pij * gy) - ps * gy
+            T[3, t] = pij * sp
+        T[0, t] = sp
+        T[4, t] = f
+    s0 = s1 = s2 = 0.0
+    for t in range(w):
+        j = TI[5, t]
+        vj = VOLa[j]
+        s = np.float64(T[0, t])
+        fx = np.float64(T[1, t])
+        fy = np.float64(T[2, t])
+        s0 += s * vj
+        s1 += fx * vj
+        s2 += fy * vj
+        if j < n:
+            npair += 2
+            jj = o + j - lo
+            buf[jj, 0] += s * voli
+            buf[jj, 1] -= fx * voli
+            buf[jj, 2] -= fy * voli
+            power += voli * vj * np.float64(T[3, t])
+        else:
+            npair += 1
+            power, wall = ghost_terms(np.float64(T[4, t]), xi, yi, ui, vi, pi_, voli, vj, j, Xa,
+                                      Ya, Ua, Va, Pa, eta2, morris, power, wall)
+    buf[ii, 0] += s0
+    buf[ii, 1] += s1
+    buf[ii, 2] += s2
+    return npair, power, wall
+
+
 def make_loop(pairs_fn):
     """`rhs._accumulate_pairs_once`'s vectorised path with `pairs_fn` in place of
     pairs_of_vectorised (the scalar path is not needed here: WC2, no diffusion)."""
@@ -440,26 +524,32 @@ VARIANTS = {
     "b_arith": (make_loop(pairs_b_arith), 5),
     "b_gather": (make_loop(pairs_b_gather), 6),
     "b_idx": (make_loop(pairs_b_idx), 5),
+    "f32": (make_loop(pairs_f32), 6, np.float32),
 }
 
 
+APPROXIMATE = {"f32"}     # variants that round on purpose: the check prints their error
+
+
 def call(name, sim, pc, buf, pw, scratch):
-    fn, _ = VARIANTS[name]
+    fn = VARIANTS[name][0]
     if name == "scalar":
         pc = pc._replace(vectorise=False)
     return fn(sim.F, sim.n, sim.nbr_start, sim.nbr, pc, sim.GR, sim.bounds, sim.offsets, buf, pw,
               scratch)
 
 
-def scratch_for(sim, rows, rng=None):
-    """A zeroed scratch like sim.scratch with `rows` rows; with rng, at a random 8-byte offset
+def scratch_for(sim, name, rng=None):
+    """A zeroed scratch like sim.scratch with the variant's rows (and dtype); with rng, at a random 8-byte offset
     (the loop's speed depends on where its arrays lie, by up to 1.6x in some processes: each
     round samples another placement)."""
+    rows = VARIANTS[name][1]
     shape = (sim.scratch.shape[0], rows, sim.scratch.shape[2])
+    dtype = VARIANTS[name][2] if len(VARIANTS[name]) > 2 else np.float64
     if rng is None:
-        return np.zeros(shape)
+        return np.zeros(shape, dtype)
     off = int(rng.integers(0, 512))
-    return np.zeros(off + int(np.prod(shape)))[off:].reshape(shape)
+    return np.zeros(off + int(np.prod(shape)), dtype)[off:].reshape(shape)
 
 
 def bits(a):
@@ -487,7 +577,15 @@ def check(sim, names, label):
                     got = ref[True]
                 else:
                     buf, pw = np.zeros_like(sim.buf), np.zeros_like(sim.power_chunk)
-                    p = call(name, sim, pc, buf, pw, scratch_for(sim, VARIANTS[name][1]))
+                    p = call(name, sim, pc, buf, pw, scratch_for(sim, name))
+                    if name in APPROXIMATE:           # not bit-identical by design: how far off
+                        ref_buf = ref[False][1].view(np.float64).reshape(buf.shape)
+                        rel = np.abs(buf - ref_buf).max(axis=0) / np.abs(ref_buf).max(axis=0)
+                        ref_pw = ref[False][2].view(np.float64).reshape(pw.shape)
+                        print(f"  {name} at {label}, {chunks} chunk(s), viscous {visc}: max "
+                              f"|change| / max |sum| per column {np.array2string(rel, precision=2)}"
+                              f", powers {np.array2string(pw / ref_pw - 1, precision=2)}")
+                        continue
                     got = p, bits(buf), bits(pw)
                 same = (got[0] == ref[False][0] and np.array_equal(got[1], ref[False][1])
                         and np.array_equal(got[2], ref[False][2]))
@@ -548,7 +646,7 @@ def main():
         order = order[1:] + order[:1]                     # rotate who goes first
         for label, sim in sims.items():
             pc = pcs[label]
-            scr = {v: scratch_for(sim, VARIANTS[v][1], rng) for v in a.variants}
+            scr = {v: scratch_for(sim, v, rng) for v in a.variants}
             off = int(rng.integers(0, 512))
             buf = np.zeros(off + sim.buf.size)[off:].reshape(sim.buf.shape)
             pw = np.zeros_like(sim.power_chunk)
