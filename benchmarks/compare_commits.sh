@@ -21,26 +21,32 @@ done
 import re, statistics, sys
 from pathlib import Path
 tmp, rounds = Path(sys.argv[1]), int(sys.argv[2])
-def rates(path, col=5):
-    out = {}
+def rates(path, name):
+    """{set-up: value of column `name`} of one throughput.py table (set-up: the columns before
+    'particles')."""
+    out, cols = {}, None
     for line in path.read_text().splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) > 8 and re.fullmatch(r"\d+", cells[0] or "") :
-            out[(cells[0], cells[1], cells[2])] = float(cells[col].replace(" ", ""))
+        if cells and cells[0] == "H/dx":
+            cols = cells
+        elif cols and len(cells) == len(cols) and re.fullmatch(r"\d+", cells[0] or ""):
+            key = tuple(cells[:cols.index("particles")])
+            out[key] = float(cells[cols.index(name)].replace(" ", ""))
     return out
-def table(col, header, ratio, fmt):
-    runs = [(rates(tmp / f"old.{r}.md", col), rates(tmp / f"new.{r}.md", col))
+def table(name, header, ratio, fmt):
+    runs = [(rates(tmp / f"old.{r}.md", name), rates(tmp / f"new.{r}.md", name))
             for r in range(1, rounds + 1)]
     print(header)
-    print("|---|---|---|---|---|---|---|")
+    print("|" + "---|" * (header.count("|") - 1))
     for key in runs[0][0]:
         o = [a[key] for a, _ in runs]; n = [b[key] for _, b in runs]
         ratios = [ratio(a, b) for a, b in zip(o, n)]
         print(f"| {' | '.join(key)} | {statistics.median(o):{fmt}} | {statistics.median(n):{fmt}} | "
               f"{', '.join(f'{x:.3f}' for x in ratios)} | {statistics.median(ratios):.3f} |")
-table(5, "| H/dx | dx/h | threads | old evaluations/s (median) | new (median) | new/old per round "
-      "| median ratio |", lambda a, b: b / a, ".3g")
+setup = "| H/dx | dx/h | integrator @ CFL | threads |"
+table("particle-evaluations/s", setup + " old evaluations/s (median) | new (median) | new/old "
+      "per round | median ratio |", lambda a, b: b / a, ".3g")
 print()
-table(8, "| H/dx | dx/h | threads | one period (s), old | new | old/new per round "
+table("one period (s)", setup + " one period (s), old | new | old/new per round "
       "| median speed-up |", lambda a, b: a / b, ".4g")
 PY
