@@ -5,9 +5,9 @@ included) over one fluid particle; RK4 does four per step, KDK one and a pass of
 equation alone (--integrator; docs/method.md §5.3: its evaluations/s and pair interactions/s
 count the full evaluations, its steps/s all). "One period" and "periods/hour" follow from
 the measured particle-steps/s and the steps per wave period at the time step (the case's
-period over the stable dt at the timed state, at the case's CFL or the one named: kdk@1.2): they are derived
-from short timings, not from timing whole periods. Prints a Markdown table; each figure
-is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
+period over the stable dt at the timed state, at the case's CFL or the one named: kdk@1.2):
+they are derived from short timings, not from timing whole periods. Prints a Markdown table;
+each figure is the median of `--repeats` timings of `--steps` steps after a warm-up; the set-ups are timed
 in turns (round-robin), so that the shared machine's noise hits them alike and their ratios hold.
 
     python benchmarks/throughput.py                      # H_dx 50 100 200, dx_h 0.5 0.222, 1 and 2 threads

@@ -124,7 +124,8 @@ class TimeSettings(_Model):
     periods: float = _finite(3.0, gt=0, le=1000)
     # 1.5: the largest stable RK4 CFL is 2.0-2.4 over the README's stability map (margin >= 1.33)
     cfl: float = _finite(1.5, gt=0, le=4)
-    # rk4: classical Runge-Kutta, 4 evaluations a step; kdk: kick-drift-kick, 2 (docs/method.md §5.3)
+    # rk4: classical Runge-Kutta, 4 evaluations a step; kdk: kick-drift-kick, 1 and a pass of
+    # the continuity equation alone (docs/method.md §5.3)
     integrator: Literal["rk4", "kdk"] = "rk4"
 
 
