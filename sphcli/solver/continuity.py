@@ -5,7 +5,7 @@ kick-drift-kick step needs only drho/dt):
 
 the same sums, in the same order and with the same expressions, as the full symmetric loop
 (sphcli.solver.rhs._accumulate_pairs_once), so that drho is the same bit for bit
-(tests/test_integrator.py), at a fraction of its cost: no pressure, viscous or power terms.
+(tests/test_pair_loops.py), at 0.6-0.7 of its cost: no pressure, viscous or power terms.
 """
 import math
 
@@ -58,7 +58,8 @@ def _wc2_continuity_of(i, n, xi, yi, ui, vi, voli, o, lo, nbr_start, nbr, Xa, Ya
 def _accumulate_continuity(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, scratch):
     """buf column 0: sum u_ij.gradW V; column 3 (delta > 0): the diffusion sum; chunk c owns
     buf[offsets[c]:offsets[c + 1]] as in the full loop. Wendland C2 without diffusion (the
-    default) takes a branch-free form: a pair beyond the support adds a zero (f = 0)."""
+    default) takes the compacted three-pass form (`_wc2_continuity_of`), every other setting
+    the scalar loop below."""
     kid, h, sigma_h4 = pc.kid, pc.h, pc.sigma_h4
     delta, diffusion = pc.delta, pc.diffusion
     Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
