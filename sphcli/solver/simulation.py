@@ -191,10 +191,8 @@ class Simulation:
     def evaluate(self):
         """Derivatives at the current state (fills du, dv, drho; sets self.pairs and the powers
         self.power (viscous), self.power_wall, self.power_diff)."""
-        self._refresh()
+        self._prepare_pair_sums()
         n, F = self.n, self.F
-        if self.antuono:
-            self._density_gradients()
         args = (F, n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.du, self.dv)
         if self.symmetric:
             out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk,
@@ -211,13 +209,18 @@ class Simulation:
         if not self.symmetric:
             self.evaluate()
             return
-        self._refresh()
-        if self.antuono:
-            self._density_gradients()
+        self._prepare_pair_sums()
         self.power_diff = float(symmetric_continuity(
             self.F, self.n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.bounds,
             self.offsets, self.buf, self.scratch))
         self.continuity_evaluations += 1
+
+    def _prepare_pair_sums(self):
+        """Ghosts and lists for the current positions (`_refresh`), then the density gradients
+        the Antuono diffusion needs: what every pass of the right-hand side starts from."""
+        self._refresh()
+        if self.antuono:
+            self._density_gradients()
 
     def _density_gradients(self):
         """(grad rho)^L of fluid and ghosts for the consistent diffusion."""
