@@ -1,0 +1,554 @@
+"""Tried and dropped (issue 12, item 2: "a branch-free, vectorisable inner loop over neighbour
+blocks"): the fluid-fluid pair sums over *contiguous* blocks of cell-sorted particles, against the
+kept loop (`rhs.symmetric_rhs`, whose vectorised path gathers each particle's listed partners).
+
+The particles are sorted into square cells (side `--cell` x the search radius 2h + skin, cells
+row-major), so that the cells of one cell row within reach of a particle's cell are one contiguous
+range of sorted indices. A particle's partners are then a few contiguous ranges (one per cell
+row; in its own row only the indices after its own, so each pair is met once), and every
+candidate in them is evaluated with a select (f = 0 beyond 2h): no index list, no gather, loads
+and the partners' stores contiguous, and LLVM vectorises the loop. The price is the candidates
+beyond 2h: 2 - 3 times the pairs within it, against 1.3 times in the Verlet list. Variants:
+
+  rows      one particle against its cell-row ranges
+  rows4     up to 4 consecutive sorted particles of one cell row against the union of their
+            ranges (the candidates' loads and the partners' stores serve 4 pairs)
+  clusters  4 x 4 blocks: clusters of 4 consecutive sorted particles, and a list of the cluster
+            pairs whose bounding boxes lie within the radius (the GROMACS-style cluster list)
+  rows4-f32 rows4 with the square root and the division in float32 (the sums in float64)
+
+Every variant's per-particle sums, pair count and viscous power are checked against the kept
+loop's (fluid pairs only; to 1e-12 of the largest, 1e-5 for f32) before timing. Timing: process
+CPU time of one call on 1 thread, the variants in turns, medians over the rounds; the O(n) copy
+of the fields into sorted order, which such a loop would need at every evaluation, is timed
+apart.
+
+    python benchmarks/contiguous_loops.py [--H-dx 100] [--cell 0.5 0.34 0.25] [--rounds 15]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import time
+from functools import partial
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numba as nb  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sphcli.case import load_case  # noqa: E402
+from sphcli.solver import rhs  # noqa: E402
+from sphcli.solver.neighbours import balanced_bounds, chunk_reach  # noqa: E402
+from sphcli.solver.rhs_vectorised import SCRATCH_ROWS  # noqa: E402
+from sphcli.solver.simulation import Simulation  # noqa: E402
+
+GROUP = 4          # particles per group (rows4) and per cluster (clusters)
+PAD = 8            # sorted arrays carry this many far-away dummy particles at the end
+SORTED_ROWS = (rhs.X, rhs.Y, rhs.U, rhs.V, rhs.P, rhs.VOL)
+
+
+# -- sorting and ranges -----------------------------------------------------------------------
+@nb.njit(cache=True)
+def sort_into_cells(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start, perm, cid_sorted):
+    """Counting sort of the n fluid particles into cells: perm[k] is the k-th particle in cell
+    order, cid_sorted[k] its cell; cell_start has ncx*ncy + 1 entries."""
+    cid = np.empty(n, np.int64)
+    cell_start[:] = 0
+    for j in range(n):
+        cx = min(max(int((X[j] - x_lo) / cell), 0), ncx - 1)
+        cy = min(max(int((Y[j] - y_lo) / cell), 0), ncy - 1)
+        cid[j] = cx + ncx * cy
+        cell_start[cid[j] + 1] += 1
+    for c in range(ncx * ncy):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    for j in range(n):
+        perm[fill[cid[j]]] = j
+        cid_sorted[fill[cid[j]]] = cid[j]
+        fill[cid[j]] += 1
+
+
+def row_reach(radius_cells: float) -> np.ndarray:
+    """kx[d]: the cells of the row d rows up that may hold a partner lie within kx[d] columns
+    (a cell pair is kept when the gap between the cells is below the radius)."""
+    kx = []
+    d = 0
+    while max(d - 1, 0) < radius_cells:
+        gap = max(d - 1, 0)
+        kx.append(int(math.sqrt(max(radius_cells ** 2 - gap ** 2, 0.0))) + 1)
+        d += 1
+    return np.array(kx, np.int64)
+
+
+@nb.njit(cache=True)
+def group_ranges(n, cid_sorted, ncx, ncy, cell_start, kx, size):
+    """Groups of up to `size` consecutive sorted particles of one cell row, and per group and
+    row offset d the contiguous candidate range [start, end) of sorted indices (d = 0: from the
+    group's first particle on; each particle keeps only the indices after its own)."""
+    first = np.empty(n, np.int64)
+    count = np.empty(n, np.int64)
+    ng = 0
+    i = 0
+    while i < n:
+        row = cid_sorted[i] // ncx
+        k = 1
+        while k < size and i + k < n and cid_sorted[i + k] // ncx == row:
+            k += 1
+        first[ng] = i
+        count[ng] = k
+        ng += 1
+        i += k
+    rng = np.zeros((ng, kx.size, 2), np.int64)
+    for g in range(ng):
+        i = first[g]
+        row = cid_sorted[i] // ncx
+        cx0 = cid_sorted[i] % ncx
+        cx1 = cid_sorted[i + count[g] - 1] % ncx
+        for d in range(kx.size):
+            if row + d >= ncy:
+                continue
+            a = max(cx0 - kx[d], 0) + ncx * (row + d)
+            b = min(cx1 + kx[d], ncx - 1) + ncx * (row + d)
+            rng[g, d, 0] = i + 1 if d == 0 else cell_start[a]
+            rng[g, d, 1] = cell_start[b + 1]
+    return first[:ng].copy(), count[:ng].copy(), rng
+
+
+@nb.njit(cache=True)
+def cluster_list(S, nc, x_lo, y_lo, cell, ncx, ncy, cell_start, radius):
+    """CSR list of the clusters cj >= ci (cluster c = sorted particles 4c .. 4c+3) whose
+    bounding boxes lie within `radius` of cluster ci's."""
+    box = np.empty((nc, 4))
+    for c in range(nc):
+        box[c, 0] = box[c, 1] = S[0, GROUP * c]
+        box[c, 2] = box[c, 3] = S[1, GROUP * c]
+        for t in range(1, GROUP):
+            x, y = S[0, GROUP * c + t], S[1, GROUP * c + t]
+            if x < 1e8:                                   # not a dummy
+                box[c, 0] = min(box[c, 0], x)
+                box[c, 1] = max(box[c, 1], x)
+                box[c, 2] = min(box[c, 2], y)
+                box[c, 3] = max(box[c, 3], y)
+    start = np.zeros(nc + 1, np.int64)
+    out = np.empty(64 * nc, np.int32)
+    seen = np.full(nc, -1, np.int64)
+    pos = 0
+    r2 = radius * radius
+    for ci in range(nc):
+        start[ci] = pos
+        cx0 = max(int((box[ci, 0] - radius - x_lo) / cell), 0)
+        cx1 = min(int((box[ci, 1] + radius - x_lo) / cell), ncx - 1)
+        cy0 = max(int((box[ci, 2] - radius - y_lo) / cell), 0)
+        cy1 = min(int((box[ci, 3] + radius - y_lo) / cell), ncy - 1)
+        for cy in range(cy0, cy1 + 1):
+            a = cell_start[cx0 + ncx * cy]
+            b = cell_start[cx1 + 1 + ncx * cy]
+            for cj in range(max(a // GROUP, ci), (b - 1) // GROUP + 1 if b > a else 0):
+                if seen[cj] == ci:
+                    continue
+                seen[cj] = ci
+                gx = max(box[cj, 0] - box[ci, 1], box[ci, 0] - box[cj, 1], 0.0)
+                gy = max(box[cj, 2] - box[ci, 3], box[ci, 2] - box[cj, 3], 0.0)
+                if gx * gx + gy * gy < r2:
+                    out[pos] = cj
+                    pos += 1
+    start[nc] = pos
+    return start, out[:pos].copy()
+
+
+# -- the pair arithmetic (the kept loop's expressions; Monaghan's viscous term) ---------------
+def make_pair_terms(f32: bool):
+    @nb.njit(inline="always")
+    def pair_terms(xi, yi, ui, vi, pi_, xj, yj, uj, vj, pj, ok, r2_support, inv_h, sigma_h4,
+                   kvisc, eta2):
+        """(u_ij.gradW, force x, force y, pi_ij u_ij.gradW, 1 if within 2h) of one candidate;
+        0 beyond 2h or where not ok (rhs.symmetric_rhs's pair terms)."""
+        rx = xi - xj
+        ry = yi - yj
+        r2 = rx * rx + ry * ry
+        if f32:
+            q = np.float64(math.sqrt(np.float32(r2))) * inv_h
+            inv_r2 = np.float64(np.float32(1.0) / np.float32(r2 + eta2))
+        else:
+            q = math.sqrt(r2) * inv_h
+            inv_r2 = 1.0 / (r2 + eta2)
+        a = 1.0 - 0.5 * q
+        inside = ok & (r2 < r2_support)
+        f = sigma_h4 * (-5.0 * a * a * a)        # kernels.grad_factor, Wendland C2
+        f = f if inside else 0.0
+        gx = f * rx
+        gy = f * ry
+        uij = ui - uj
+        vij = vi - vj
+        s = uij * gx + vij * gy
+        pij = (uij * rx + vij * ry) * inv_r2
+        ps = pi_ + pj
+        return (s, kvisc * (pij * gx) - ps * gx, kvisc * (pij * gy) - ps * gy, pij * s,
+                1 if inside else 0)
+    return pair_terms
+
+
+PAIR_TERMS = {False: make_pair_terms(False), True: make_pair_terms(True)}
+
+
+def make_loops(f32: bool):
+    """The three variants' loops, with the float64 or float32 square root and division. Each
+    runs its groups in chunks under prange (one per thread, each with its own accumulator
+    acc[chunk]): inside a parallel region LLVM vectorises the candidate loop, outside one the
+    same loop stays scalar (numba 0.68, checked with inspect_asm)."""
+    terms = PAIR_TERMS[f32]
+    fm = {"reassoc", "contract", "nsz"}     # lets LLVM vectorise the sums over a range
+
+    @nb.njit(fastmath=fm, parallel=True)
+    def rows(S, first, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
+        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
+        YS = S[1]
+        US = S[2]
+        VS = S[3]
+        PS = S[4]
+        WS = S[5]
+        for ch in nb.prange(bounds.size - 1):
+            A0 = acc[ch, 0]
+            A1 = acc[ch, 1]
+            A2 = acc[ch, 2]
+            acc[ch] = 0.0
+            power = 0.0
+            pairs = 0
+            for g in range(bounds[ch], bounds[ch + 1]):
+                i = first[g]
+                xi, yi, ui, vi, pi_, wi = XS[i], YS[i], US[i], VS[i], PS[i], WS[i]
+                s0 = s1 = s2 = pw = 0.0
+                cnt = 0
+                for d in range(rng.shape[1]):
+                    ja, jb = rng[g, d, 0], rng[g, d, 1]
+                    if jb <= ja:
+                        continue
+                    xs = XS[ja:jb]
+                    ys = YS[ja:jb]
+                    us = US[ja:jb]
+                    vs = VS[ja:jb]
+                    ps = PS[ja:jb]
+                    ws = WS[ja:jb]
+                    B0 = A0[ja:jb]
+                    B1 = A1[ja:jb]
+                    B2 = A2[ja:jb]
+                    for t in range(jb - ja):
+                        s, fx, fy, p, c = terms(xi, yi, ui, vi, pi_, xs[t], ys[t], us[t], vs[t],
+                                                ps[t], True, r2s, inv_h, sigma_h4, kvisc, eta2)
+                        wj = ws[t]
+                        s0 += s * wj
+                        s1 += fx * wj
+                        s2 += fy * wj
+                        pw += p * wj
+                        cnt += c
+                        B0[t] += s * wi
+                        B1[t] -= fx * wi
+                        B2[t] -= fy * wi
+                A0[i] += s0
+                A1[i] += s1
+                A2[i] += s2
+                power += wi * pw
+                pairs += 2 * cnt
+            out[ch, 0] = kvisc * power
+            out[ch, 1] = pairs
+
+    @nb.njit(inline="always")
+    def block4(XS, YS, US, VS, PS, WS, i0, k, rows_of, ja, jb, A0, A1, A2, acc_i,
+               r2s, inv_h, sigma_h4, kvisc, eta2):
+        """Up to 4 particles i0 .. i0+k-1 against the candidates [ja, jb) (with rows_of, the
+        group's own row or cluster, only the j > i); adds their sums to acc_i[4, 4] and the
+        partners' to A0-A2; returns the pairs within 2h."""
+        i1, i2, i3 = i0 + min(1, k - 1), i0 + min(2, k - 1), i0 + min(3, k - 1)
+        x0, y0, u0, v0, p0, w0 = XS[i0], YS[i0], US[i0], VS[i0], PS[i0], WS[i0]
+        x1, y1, u1, v1, p1 = XS[i1], YS[i1], US[i1], VS[i1], PS[i1]
+        x2, y2, u2, v2, p2 = XS[i2], YS[i2], US[i2], VS[i2], PS[i2]
+        x3, y3, u3, v3, p3 = XS[i3], YS[i3], US[i3], VS[i3], PS[i3]
+        w1 = WS[i1] if k > 1 else 0.0
+        w2 = WS[i2] if k > 2 else 0.0
+        w3 = WS[i3] if k > 3 else 0.0
+        xs = XS[ja:jb]
+        ys = YS[ja:jb]
+        us = US[ja:jb]
+        vs = VS[ja:jb]
+        ps = PS[ja:jb]
+        ws = WS[ja:jb]
+        B0 = A0[ja:jb]
+        B1 = A1[ja:jb]
+        B2 = A2[ja:jb]
+        a00 = a01 = a02 = q0 = a10 = a11 = a12 = q1 = 0.0
+        a20 = a21 = a22 = q2 = a30 = a31 = a32 = q3 = 0.0
+        cnt = 0
+        for t in range(jb - ja):
+            j = ja + t
+            xj, yj, uj, vj, pj, wj = xs[t], ys[t], us[t], vs[t], ps[t], ws[t]
+            s, fx, fy, p, c = terms(x0, y0, u0, v0, p0, xj, yj, uj, vj, pj,
+                                    (not rows_of) | (j > i0), r2s, inv_h, sigma_h4, kvisc, eta2)
+            a00 += s * wj
+            a01 += fx * wj
+            a02 += fy * wj
+            q0 += p * wj
+            cnt += c
+            sj, fxj, fyj = s * w0, fx * w0, fy * w0
+            s, fx, fy, p, c = terms(x1, y1, u1, v1, p1, xj, yj, uj, vj, pj,
+                                    (k > 1) & ((not rows_of) | (j > i1)), r2s, inv_h, sigma_h4,
+                                    kvisc, eta2)
+            a10 += s * wj
+            a11 += fx * wj
+            a12 += fy * wj
+            q1 += p * wj
+            cnt += c
+            sj += s * w1
+            fxj += fx * w1
+            fyj += fy * w1
+            s, fx, fy, p, c = terms(x2, y2, u2, v2, p2, xj, yj, uj, vj, pj,
+                                    (k > 2) & ((not rows_of) | (j > i2)), r2s, inv_h, sigma_h4,
+                                    kvisc, eta2)
+            a20 += s * wj
+            a21 += fx * wj
+            a22 += fy * wj
+            q2 += p * wj
+            cnt += c
+            sj += s * w2
+            fxj += fx * w2
+            fyj += fy * w2
+            s, fx, fy, p, c = terms(x3, y3, u3, v3, p3, xj, yj, uj, vj, pj,
+                                    (k > 3) & ((not rows_of) | (j > i3)), r2s, inv_h, sigma_h4,
+                                    kvisc, eta2)
+            a30 += s * wj
+            a31 += fx * wj
+            a32 += fy * wj
+            q3 += p * wj
+            cnt += c
+            sj += s * w3
+            fxj += fx * w3
+            fyj += fy * w3
+            B0[t] += sj
+            B1[t] -= fxj
+            B2[t] -= fyj
+        acc_i[0, 0] += a00
+        acc_i[0, 1] += a01
+        acc_i[0, 2] += a02
+        acc_i[0, 3] += q0
+        acc_i[1, 0] += a10
+        acc_i[1, 1] += a11
+        acc_i[1, 2] += a12
+        acc_i[1, 3] += q1
+        acc_i[2, 0] += a20
+        acc_i[2, 1] += a21
+        acc_i[2, 2] += a22
+        acc_i[2, 3] += q2
+        acc_i[3, 0] += a30
+        acc_i[3, 1] += a31
+        acc_i[3, 2] += a32
+        acc_i[3, 3] += q3
+        return cnt
+
+    @nb.njit(fastmath=fm, parallel=True)
+    def rows4(S, first, count, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
+        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
+        YS = S[1]
+        US = S[2]
+        VS = S[3]
+        PS = S[4]
+        WS = S[5]
+        for ch in nb.prange(bounds.size - 1):
+            A0 = acc[ch, 0]
+            A1 = acc[ch, 1]
+            A2 = acc[ch, 2]
+            acc[ch] = 0.0
+            acc_i = np.zeros((4, 4))
+            power = 0.0
+            pairs = 0
+            for g in range(bounds[ch], bounds[ch + 1]):
+                i0, k = first[g], count[g]
+                acc_i[:] = 0.0
+                for d in range(rng.shape[1]):
+                    ja, jb = rng[g, d, 0], rng[g, d, 1]
+                    if jb > ja:
+                        pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, k, d == 0, ja, jb, A0,
+                                            A1, A2, acc_i, r2s, inv_h, sigma_h4, kvisc, eta2)
+                for r in range(k):
+                    A0[i0 + r] += acc_i[r, 0]
+                    A1[i0 + r] += acc_i[r, 1]
+                    A2[i0 + r] += acc_i[r, 2]
+                    power += WS[i0 + r] * acc_i[r, 3]
+            out[ch, 0] = kvisc * power
+            out[ch, 1] = pairs
+
+    @nb.njit(fastmath=fm, parallel=True)
+    def clusters(S, cstart, clist, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
+        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
+        YS = S[1]
+        US = S[2]
+        VS = S[3]
+        PS = S[4]
+        WS = S[5]
+        for ch in nb.prange(bounds.size - 1):
+            A0 = acc[ch, 0]
+            A1 = acc[ch, 1]
+            A2 = acc[ch, 2]
+            acc[ch] = 0.0
+            acc_i = np.zeros((4, 4))
+            power = 0.0
+            pairs = 0
+            for ci in range(bounds[ch], bounds[ch + 1]):
+                i0 = GROUP * ci
+                acc_i[:] = 0.0
+                for kk in range(cstart[ci], cstart[ci + 1]):
+                    j0 = GROUP * clist[kk]
+                    pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, GROUP, clist[kk] == ci, j0,
+                                        j0 + GROUP, A0, A1, A2, acc_i, r2s, inv_h, sigma_h4,
+                                        kvisc, eta2)
+                for r in range(GROUP):
+                    A0[i0 + r] += acc_i[r, 0]
+                    A1[i0 + r] += acc_i[r, 1]
+                    A2[i0 + r] += acc_i[r, 2]
+                    power += WS[i0 + r] * acc_i[r, 3]
+            out[ch, 0] = kvisc * power
+            out[ch, 1] = pairs
+
+    return rows, rows4, clusters
+
+
+# -- the harness ------------------------------------------------------------------------------
+def fluid_half_list(sim):
+    """The simulation's half list without its ghost pairs (the variants sum fluid pairs only)."""
+    n, start, nbr = sim.n, sim.nbr_start, sim.nbr
+    keep = nbr[:start[n]] < n
+    kept_before = np.concatenate(([0], np.cumsum(keep)))
+    counts = kept_before[start[1:]] - kept_before[start[:-1]]
+    new_start = np.zeros(n + 1, np.int64)
+    new_start[1:] = np.cumsum(counts)
+    return new_start, nbr[:start[n]][keep].copy()
+
+
+def call_rows(S, first, rng, acc, res, scalars, loops):
+    loops[0](S, first, rng, np.array([0, first.size]), acc, res, *scalars)
+
+
+def call_rows4(S, first, count, rng, acc, res, scalars, loops):
+    loops[1](S, first, count, rng, np.array([0, first.size]), acc, res, *scalars)
+
+
+def call_clusters(S, cstart, clist, acc, res, scalars, loops):
+    loops[2](S, cstart, clist, np.array([0, cstart.size - 1]), acc, res, *scalars)
+
+
+def cpu_time(fn) -> float:
+    t0 = time.process_time()
+    fn()
+    return time.process_time() - t0
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--case", default="cases/standing_wave.yaml")
+    ap.add_argument("--H-dx", type=int, default=100)
+    ap.add_argument("--cell", type=float, nargs="+", default=[0.5, 0.34, 0.25],
+                    help="cell side / search radius (2h + skin)")
+    ap.add_argument("--steps", type=int, default=5, help="steps taken before the state is used")
+    ap.add_argument("--rounds", type=int, default=15)
+    args = ap.parse_args(argv)
+
+    case = load_case(args.case, [f"discretization.H_dx={args.H_dx}"])
+    sim = Simulation(case)
+    if case.discretization.kernel != "wendland_c2" or case.discretization.viscous_term != "monaghan":
+        raise SystemExit("contiguous_loops.py: the variants are written for Wendland C2 and "
+                         "Monaghan's viscous term")
+    dt = sim.stable_dt()
+    for _ in range(args.steps):
+        sim.advance(dt)
+    sim._prepare_pair_sums()
+    n, F, c, pc = sim.n, sim.F, sim.c, sim.pc
+    r2s, inv_h = rhs.SUPPORT_Q2 * c.h * c.h, 1.0 / c.h
+
+    # the kept loop on the fluid pairs
+    start, nbr = fluid_half_list(sim)
+    bounds = np.array([0, n], np.int64)
+    reach = np.zeros(1, np.int64)
+    chunk_reach(n, start, nbr, bounds, reach)
+    offsets = np.array([0, reach[0]], np.int64)
+    buf = np.zeros((reach[0] + 64, 3))
+    scratch = np.zeros((1, SCRATCH_ROWS, int(np.diff(start).max()) + 16))
+    out = [np.zeros(n) for _ in range(3)]
+    kept_args = (F, n, start, nbr, pc, sim.GR, *out, bounds, offsets, buf, np.zeros((1, 2)),
+                 scratch)
+    pairs_ref, power_ref = rhs.symmetric_rhs(*kept_args)[:2]
+    rho = F[rhs.RHO, :n]
+    ref = np.array([out[0] / rho, out[1] * rho, (out[2] + c.g) * rho])   # the plain sums
+
+    radius = sim.band
+    x_lo, y_lo = -radius, -c.H - radius
+    perm = np.zeros(n, np.int64)
+    cid_sorted = np.zeros(n, np.int64)
+    S = np.zeros((len(SORTED_ROWS), n + PAD))
+    S[0, n:] = 1e9 * np.arange(1, PAD + 1)            # dummies: far apart and far away
+
+    def to_sorted():
+        for k, row in enumerate(SORTED_ROWS):
+            S[k, :n] = F[row, :n][perm]
+
+    print(f"H/dx {args.H_dx}, {n} fluid particles, 1 thread; half list {start[n] / n:.1f} "
+          f"pairs/particle, {pairs_ref / 2 / n:.1f} within 2h")
+    print("| variant | cell / radius | candidates/particle | ms per pass | kept / variant |")
+    print("|---|---|---|---|---|")
+    timed = {"kept": lambda: rhs.symmetric_rhs(*kept_args)}
+    meta = {"kept": ("", f"{start[n] / n:.1f} listed")}
+    loops = {False: make_loops(False), True: make_loops(True)}
+    for cell_frac in args.cell:
+        cell = cell_frac * radius
+        ncx = int((c.L + 2 * radius) / cell) + 1
+        ncy = int((float(F[rhs.Y, :n].max()) + radius - y_lo) / cell) + 1
+        cell_start = np.zeros(ncx * ncy + 1, np.int64)
+        sort_into_cells(F[rhs.X], F[rhs.Y], n, x_lo, y_lo, cell, ncx, ncy, cell_start, perm,
+                        cid_sorted)
+        to_sorted()
+        kx = row_reach(1.0 / cell_frac)
+        S_c = S.copy()
+        first1, _, rng1 = group_ranges(n, cid_sorted, ncx, ncy, cell_start, kx, 1)
+        first4, count4, rng4 = group_ranges(n, cid_sorted, ncx, ncy, cell_start, kx, GROUP)
+        nc = (n + GROUP - 1) // GROUP
+        cstart, clist = cluster_list(S_c, nc, x_lo, y_lo, cell, ncx, ncy, cell_start, radius)
+        acc = np.zeros((1, 3, n + PAD))           # one chunk: 1 thread
+        res = np.zeros((1, 2))
+        cand1 = int(np.clip(rng1[:, :, 1] - rng1[:, :, 0], 0, None).sum())
+        cand4 = int((np.clip(rng4[:, :, 1] - rng4[:, :, 0], 0, None).sum(1) * count4).sum())
+        scalars = (r2s, inv_h, pc.sigma_h4, pc.kvisc, pc.eta2)
+        variants = {
+            "rows": (partial(call_rows, S_c, first1, rng1, acc, res, scalars), cand1),
+            "rows4": (partial(call_rows4, S_c, first4, count4, rng4, acc, res, scalars), cand4),
+            "clusters": (partial(call_clusters, S_c, cstart, clist, acc, res, scalars),
+                         clist.size * GROUP * GROUP),
+        }
+        for name, (call, cand) in variants.items():
+            for f32 in (False, True) if name == "rows4" else (False,):
+                label = f"{name}{'-f32' if f32 else ''} @ {cell_frac}"
+                call(loops[f32])
+                power, pairs = res[0, 0], int(res[0, 1])
+                sums = np.zeros((3, n))
+                sums[:, perm] = acc[0, :, :n]
+                err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
+                tol = 1e-5 if f32 else 1e-12
+                if pairs != pairs_ref or err.max() > tol or abs(power - power_ref) > tol * abs(power_ref):
+                    raise SystemExit(f"{label}: differs from the kept loop (pairs {pairs} / "
+                                     f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
+                timed[label] = (lambda call=call, f32=f32: call(loops[f32]))
+                meta[label] = (f"{cell_frac}", f"{cand / n:.1f}" + (f" (error {err.max():.1e})" if f32 else ""))
+    timed["copy into sorted order"] = to_sorted
+    meta["copy into sorted order"] = ("", "")
+    names = list(timed)
+    times = {k: [] for k in names}
+    for r in range(args.rounds):
+        for k in names[r % len(names):] + names[:r % len(names)]:
+            times[k].append(cpu_time(timed[k]))
+    kept = statistics.median(times["kept"])
+    for k in names:
+        t = statistics.median(times[k])
+        print(f"| {k} | {meta[k][0]} | {meta[k][1]} | {1e3 * t:.2f} | {kept / t:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
