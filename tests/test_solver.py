@@ -158,6 +158,22 @@ def test_health_check_names_step_particle_and_cause_of_a_nan():
         sim.check_health()
 
 
+@pytest.mark.parametrize("field, index, value, cause", [
+    ("X", 11, -0.05, "a particle left the tank"),
+    ("Y", 3, 2.5, "a particle left the tank"),
+    ("RHO", 5, 1300.0, r"density left the band \|rho/rho0 - 1\| < 0.2"),
+    ("U", 9, np.inf, "NaN or infinite"),
+])
+def test_health_check_finds_each_cause_at_its_particle(field, index, value, cause):
+    """The check's parallel pre-pass must let every cause through to the scan that names it."""
+    sim = Simulation(make_case(discretization__H_dx=10))
+    sim.advance(sim.stable_dt())
+    sim.check_health()                       # a healthy state passes
+    getattr(sim, field)[index] = value
+    with pytest.raises(UnstableRun, match=rf"{cause} \(particle {index} "):
+        sim.check_health()
+
+
 def test_inviscid_run_conserves_mechanical_energy():
     """Re = inf, H_dx = 20, 1 period: measured (E_m - E_m(0)) / E_m(0) = -4.1e-3 (WC2).
 

@@ -81,33 +81,46 @@ def save_base(n, F, base):
 # midpoint and the full right-hand side at the end.
 
 @nb.njit(cache=True, parallel=True)
-def kick(n, F, du, dv, dt_kick):
-    """u, v += dt_kick (du, dv)."""
-    U = F[2]   # one view per statement (see rk4_stage)
-    V = F[3]
-    for i in nb.prange(n):
-        U[i] += dt_kick * du[i]
-        V[i] += dt_kick * dv[i]
-
-
-@nb.njit(cache=True, parallel=True)
-def drift(n, F, dt_drift):
-    """x, y += dt_drift (u, v)."""
+def kdk_open(n, F, base, a_keep, du, dv, dt):
+    """The step's start in one pass: keep the state (base, the last good state should the step
+    fail) and a^n = (du, dv) (a_keep), then the half kick u += dt/2 a^n and the half drift
+    x += dt/2 u."""
     X = F[0]   # one view per statement (see rk4_stage)
     Y = F[1]
     U = F[2]
     V = F[3]
+    RHO = F[4]
+    half = 0.5 * dt
     for i in nb.prange(n):
-        X[i] += dt_drift * U[i]
-        Y[i] += dt_drift * V[i]
+        base[0, i] = X[i]
+        base[1, i] = Y[i]
+        base[2, i] = U[i]
+        base[3, i] = V[i]
+        base[4, i] = RHO[i]
+        a_keep[0, i] = du[i]
+        a_keep[1, i] = dv[i]
+        U[i] += half * du[i]
+        V[i] += half * dv[i]
+        X[i] += half * U[i]
+        Y[i] += half * V[i]
 
 
 @nb.njit(cache=True, parallel=True)
-def drift_density(n, F, drho, dt):
-    """rho += dt drho."""
+def kdk_second_half(n, F, drho, a_keep, dt):
+    """After the midpoint in one pass: rho += dt drho, the second half drift x += dt/2 u, and
+    the predicted u* = u + dt/2 a^n (= u^n + dt a^n) that a^{n+1} is evaluated with."""
+    X = F[0]   # one view per statement (see rk4_stage)
+    Y = F[1]
+    U = F[2]
+    V = F[3]
     RHO = F[4]
+    half = 0.5 * dt
     for i in nb.prange(n):
         RHO[i] += dt * drho[i]
+        X[i] += half * U[i]
+        Y[i] += half * V[i]
+        U[i] += half * a_keep[0, i]
+        V[i] += half * a_keep[1, i]
 
 
 @nb.njit(cache=True, parallel=True)

@@ -18,7 +18,7 @@ from .density_gradient import (gather_density_gradient, ghost_density_gradient,
                                symmetric_density_gradient)
 from .eos import update_pressure_and_volume
 from .ghosts import find_ghost_parents, ghost_capacity
-from .integrator import (closing_kick, drift, drift_density, kick, rk4_final, rk4_stage,
+from .integrator import (closing_kick, kdk_open, kdk_second_half, rk4_final, rk4_stage,
                          save_base)
 from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
@@ -289,17 +289,11 @@ class Simulation:
         midpoint's, as each is applied."""
         n, F, a_keep = self.n, self.F, self.acc    # acc (RK4's) keeps a^n here
         self.ensure_derivatives()
-        save_base(n, F, self.base)
         p_nu0, p_wall0, _ = self._powers()
-        a_keep[0] = self.du
-        a_keep[1] = self.dv
-        kick(n, F, self.du, self.dv, 0.5 * dt)
-        drift(n, F, 0.5 * dt)
+        kdk_open(n, F, self.base, a_keep, self.du, self.dv, dt)   # keep u^n, a^n; kick; drift
         self.evaluate_continuity()              # drho at (r^{n+1/2}, u^{n+1/2}, rho^n)
-        drift_density(n, self.F, self.drho, dt)
+        kdk_second_half(n, self.F, self.drho, a_keep, dt)   # rho^{n+1}, r^{n+1}, u* = u^n + dt a^n
         self.w_diff += dt * self.power_diff
-        drift(n, self.F, 0.5 * dt)
-        kick(n, self.F, a_keep[0], a_keep[1], 0.5 * dt)     # u* = u^n + dt a^n
         self.evaluate()                         # a^{n+1} at (r^{n+1}, u*, rho^{n+1})
         closing_kick(n, self.F, self.base, a_keep, self.du, self.dv, dt)
         self.w_visc += 0.5 * dt * (p_nu0 + self.power)
