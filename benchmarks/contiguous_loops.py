@@ -204,12 +204,7 @@ def make_loops(f32: bool):
 
     @nb.njit(fastmath=fm, parallel=True)
     def rows(S, first, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
-        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
-        YS = S[1]
-        US = S[2]
-        VS = S[3]
-        PS = S[4]
-        WS = S[5]
+        XS, YS, US, VS, PS, WS = S[0], S[1], S[2], S[3], S[4], S[5]
         for ch in nb.prange(bounds.size - 1):
             A0 = acc[ch, 0]
             A1 = acc[ch, 1]
@@ -260,7 +255,9 @@ def make_loops(f32: bool):
                r2s, inv_h, sigma_h4, kvisc, eta2):
         """Up to 4 particles i0 .. i0+k-1 against the candidates [ja, jb) (with rows_of, the
         group's own row or cluster, only the j > i); adds their sums to acc_i[4, 4] and the
-        partners' to A0-A2; returns the pairs within 2h."""
+        partners' to A0-A2; returns the pairs within 2h. The four particles' bodies are unrolled
+        by hand, each with its own scalar sums, so that LLVM keeps all sixteen in registers
+        across the vectorised candidate loop (an array of sums is stored at every candidate)."""
         i1, i2, i3 = i0 + min(1, k - 1), i0 + min(2, k - 1), i0 + min(3, k - 1)
         x0, y0, u0, v0, p0, w0 = XS[i0], YS[i0], US[i0], VS[i0], PS[i0], WS[i0]
         x1, y1, u1, v1, p1 = XS[i1], YS[i1], US[i1], VS[i1], PS[i1]
@@ -346,14 +343,21 @@ def make_loops(f32: bool):
         acc_i[3, 3] += q3
         return cnt
 
+    @nb.njit(inline="always")
+    def add_group_sums(A0, A1, A2, WS, acc_i, i0, k):
+        """Add the group's own sums (acc_i) to its particles' rows; return their viscous power
+        / kvisc."""
+        power = 0.0
+        for r in range(k):
+            A0[i0 + r] += acc_i[r, 0]
+            A1[i0 + r] += acc_i[r, 1]
+            A2[i0 + r] += acc_i[r, 2]
+            power += WS[i0 + r] * acc_i[r, 3]
+        return power
+
     @nb.njit(fastmath=fm, parallel=True)
     def rows4(S, first, count, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
-        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
-        YS = S[1]
-        US = S[2]
-        VS = S[3]
-        PS = S[4]
-        WS = S[5]
+        XS, YS, US, VS, PS, WS = S[0], S[1], S[2], S[3], S[4], S[5]
         for ch in nb.prange(bounds.size - 1):
             A0 = acc[ch, 0]
             A1 = acc[ch, 1]
@@ -370,22 +374,13 @@ def make_loops(f32: bool):
                     if jb > ja:
                         pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, k, d == 0, ja, jb, A0,
                                             A1, A2, acc_i, r2s, inv_h, sigma_h4, kvisc, eta2)
-                for r in range(k):
-                    A0[i0 + r] += acc_i[r, 0]
-                    A1[i0 + r] += acc_i[r, 1]
-                    A2[i0 + r] += acc_i[r, 2]
-                    power += WS[i0 + r] * acc_i[r, 3]
+                power += add_group_sums(A0, A1, A2, WS, acc_i, i0, k)
             out[ch, 0] = kvisc * power
             out[ch, 1] = pairs
 
     @nb.njit(fastmath=fm, parallel=True)
     def clusters(S, cstart, clist, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
-        XS = S[0]      # one view per statement (see sphcli.solver.integrator)
-        YS = S[1]
-        US = S[2]
-        VS = S[3]
-        PS = S[4]
-        WS = S[5]
+        XS, YS, US, VS, PS, WS = S[0], S[1], S[2], S[3], S[4], S[5]
         for ch in nb.prange(bounds.size - 1):
             A0 = acc[ch, 0]
             A1 = acc[ch, 1]
@@ -402,11 +397,7 @@ def make_loops(f32: bool):
                     pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, GROUP, clist[kk] == ci, j0,
                                         j0 + GROUP, A0, A1, A2, acc_i, r2s, inv_h, sigma_h4,
                                         kvisc, eta2)
-                for r in range(GROUP):
-                    A0[i0 + r] += acc_i[r, 0]
-                    A1[i0 + r] += acc_i[r, 1]
-                    A2[i0 + r] += acc_i[r, 2]
-                    power += WS[i0 + r] * acc_i[r, 3]
+                power += add_group_sums(A0, A1, A2, WS, acc_i, i0, GROUP)
             out[ch, 0] = kvisc * power
             out[ch, 1] = pairs
 
