@@ -256,8 +256,8 @@ def make_loops(f32: bool):
         """Up to 4 particles i0 .. i0+k-1 against the candidates [ja, jb) (with rows_of, the
         group's own row or cluster, only the j > i); adds their sums to acc_i[4, 4] and the
         partners' to A0-A2; returns the pairs within 2h. The four particles' bodies are unrolled
-        by hand, each with its own scalar sums, so that LLVM keeps all sixteen in registers
-        across the vectorised candidate loop (an array of sums is stored at every candidate)."""
+        by hand, each with its own scalar sums: sixteen scalars that LLVM can keep in vector
+        registers across the vectorised candidate loop."""
         i1, i2, i3 = i0 + min(1, k - 1), i0 + min(2, k - 1), i0 + min(3, k - 1)
         x0, y0, u0, v0, p0, w0 = XS[i0], YS[i0], US[i0], VS[i0], PS[i0], WS[i0]
         x1, y1, u1, v1, p1 = XS[i1], YS[i1], US[i1], VS[i1], PS[i1]
