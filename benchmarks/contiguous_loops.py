@@ -18,23 +18,22 @@ beyond 2h: 2 - 3 times the pairs within it, against 1.3 times in the Verlet list
   rows4-f32 rows4 with the square root and the division in float32 (the sums in float64)
 
 Every variant's per-particle sums, pair count and viscous power are checked against the kept
-loop's (fluid pairs only; to 1e-12 of the largest, 1e-5 for f32) before timing. Timing: process
-CPU time of one call on 1 thread, the variants in turns, medians over the rounds; the O(n) copy
-of the fields into sorted order, which such a loop would need at every evaluation, is timed
-apart.
+loop's (fluid pairs only; to 1e-12 of the largest, 1e-5 for f32) before timing. Timing: one
+call, the variants in turns, medians over the rounds; on 1 thread by process CPU time, on more
+(`--threads`, one chunk per thread with its own accumulator, as the kept loop) by wall time. The
+O(n) copy of the fields into sorted order, which such a loop would need at every evaluation, is
+timed apart.
 
     python benchmarks/contiguous_loops.py [--H-dx 100] [--cell 0.5 0.34 0.25] [--rounds 15]
+                                          [--threads 1]
 """
 from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import time
 from functools import partial
-
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
@@ -416,22 +415,34 @@ def fluid_half_list(sim):
     return new_start, nbr[:start[n]][keep].copy()
 
 
-def call_rows(S, first, rng, acc, res, scalars, loops):
-    loops[0](S, first, rng, np.array([0, first.size]), acc, res, *scalars)
+def call_rows(S, first, rng, bounds, acc, res, scalars, loops):
+    loops[0](S, first, rng, bounds, acc, res, *scalars)
 
 
-def call_rows4(S, first, count, rng, acc, res, scalars, loops):
-    loops[1](S, first, count, rng, np.array([0, first.size]), acc, res, *scalars)
+def call_rows4(S, first, count, rng, bounds, acc, res, scalars, loops):
+    loops[1](S, first, count, rng, bounds, acc, res, *scalars)
 
 
-def call_clusters(S, cstart, clist, acc, res, scalars, loops):
-    loops[2](S, cstart, clist, np.array([0, cstart.size - 1]), acc, res, *scalars)
+def call_clusters(S, cstart, clist, bounds, acc, res, scalars, loops):
+    loops[2](S, cstart, clist, bounds, acc, res, *scalars)
 
 
-def cpu_time(fn) -> float:
-    t0 = time.process_time()
-    fn()
-    return time.process_time() - t0
+def chunks_by_work(work: np.ndarray, chunks: int) -> np.ndarray:
+    """Bounds splitting the items into `chunks` contiguous ranges of about equal summed work."""
+    cum = np.zeros(work.size + 1, np.int64)
+    cum[1:] = np.cumsum(work)
+    return balanced_bounds(cum, chunks)
+
+
+def timer(threads: int):
+    """Process CPU time on 1 thread (robust to a busy host), wall time on more."""
+    clock = time.process_time if threads == 1 else time.perf_counter
+
+    def timed(fn) -> float:
+        t0 = clock()
+        fn()
+        return clock() - t0
+    return timed
 
 
 def main(argv=None) -> None:
@@ -442,7 +453,11 @@ def main(argv=None) -> None:
                     help="cell side / search radius (2h + skin)")
     ap.add_argument("--steps", type=int, default=5, help="steps taken before the state is used")
     ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--threads", type=int, default=1,
+                    help="numba threads, one chunk each (timed by wall clock when > 1)")
     args = ap.parse_args(argv)
+    nb.set_num_threads(args.threads)
+    T = args.threads
 
     case = load_case(args.case, [f"discretization.H_dx={args.H_dx}"])
     sim = Simulation(case)
@@ -458,14 +473,15 @@ def main(argv=None) -> None:
 
     # the kept loop on the fluid pairs
     start, nbr = fluid_half_list(sim)
-    bounds = np.array([0, n], np.int64)
-    reach = np.zeros(1, np.int64)
+    bounds = balanced_bounds(start, T)
+    reach = np.zeros(T, np.int64)
     chunk_reach(n, start, nbr, bounds, reach)
-    offsets = np.array([0, reach[0]], np.int64)
-    buf = np.zeros((reach[0] + 64, 3))
-    scratch = np.zeros((1, SCRATCH_ROWS, int(np.diff(start).max()) + 16))
+    offsets = np.zeros(T + 1, np.int64)
+    offsets[1:] = np.cumsum(reach - bounds[:-1])
+    buf = np.zeros((offsets[-1] + 64, 3))
+    scratch = np.zeros((T, SCRATCH_ROWS, int(np.diff(start).max()) + 16))
     out = [np.zeros(n) for _ in range(3)]
-    kept_args = (F, n, start, nbr, pc, sim.GR, *out, bounds, offsets, buf, np.zeros((1, 2)),
+    kept_args = (F, n, start, nbr, pc, sim.GR, *out, bounds, offsets, buf, np.zeros((T, 2)),
                  scratch)
     pairs_ref, power_ref = rhs.symmetric_rhs(*kept_args)[:2]
     rho = F[rhs.RHO, :n]
@@ -482,7 +498,7 @@ def main(argv=None) -> None:
         for k, row in enumerate(SORTED_ROWS):
             S[k, :n] = F[row, :n][perm]
 
-    print(f"H/dx {args.H_dx}, {n} fluid particles, 1 thread; half list {start[n] / n:.1f} "
+    print(f"H/dx {args.H_dx}, {n} fluid particles, {T} thread(s); half list {start[n] / n:.1f} "
           f"pairs/particle, {pairs_ref / 2 / n:.1f} within 2h")
     print("| variant | cell / radius | candidates/particle | ms per pass | kept / variant |")
     print("|---|---|---|---|---|")
@@ -503,24 +519,28 @@ def main(argv=None) -> None:
         first4, count4, rng4 = group_ranges(n, cid_sorted, ncx, ncy, cell_start, kx, GROUP)
         nc = (n + GROUP - 1) // GROUP
         cstart, clist = cluster_list(S_c, nc, x_lo, y_lo, cell, ncx, ncy, cell_start, radius)
-        acc = np.zeros((1, 3, n + PAD))           # one chunk: 1 thread
-        res = np.zeros((1, 2))
-        cand1 = int(np.clip(rng1[:, :, 1] - rng1[:, :, 0], 0, None).sum())
-        cand4 = int((np.clip(rng4[:, :, 1] - rng4[:, :, 0], 0, None).sum(1) * count4).sum())
+        acc = np.zeros((T, 3, n + PAD))           # one chunk per thread
+        res = np.zeros((T, 2))
+        width1 = np.clip(rng1[:, :, 1] - rng1[:, :, 0], 0, None).sum(1)
+        width4 = np.clip(rng4[:, :, 1] - rng4[:, :, 0], 0, None).sum(1) * count4
+        b1, b4 = chunks_by_work(width1, T), chunks_by_work(width4, T)
+        bc = chunks_by_work(np.diff(cstart), T)
         scalars = (r2s, inv_h, pc.sigma_h4, pc.kvisc, pc.eta2)
         variants = {
-            "rows": (partial(call_rows, S_c, first1, rng1, acc, res, scalars), cand1),
-            "rows4": (partial(call_rows4, S_c, first4, count4, rng4, acc, res, scalars), cand4),
-            "clusters": (partial(call_clusters, S_c, cstart, clist, acc, res, scalars),
+            "rows": (partial(call_rows, S_c, first1, rng1, b1, acc, res, scalars),
+                     int(width1.sum())),
+            "rows4": (partial(call_rows4, S_c, first4, count4, rng4, b4, acc, res, scalars),
+                      int(width4.sum())),
+            "clusters": (partial(call_clusters, S_c, cstart, clist, bc, acc, res, scalars),
                          clist.size * GROUP * GROUP),
         }
         for name, (call, cand) in variants.items():
             for f32 in (False, True) if name == "rows4" else (False,):
                 label = f"{name}{'-f32' if f32 else ''} @ {cell_frac}"
                 call(loops[f32])
-                power, pairs = res[0, 0], int(res[0, 1])
+                power, pairs = res[:, 0].sum(), int(res[:, 1].sum())
                 sums = np.zeros((3, n))
-                sums[:, perm] = acc[0, :, :n]
+                sums[:, perm] = acc[:, :, :n].sum(axis=0)
                 err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
                 tol = 1e-5 if f32 else 1e-12
                 if pairs != pairs_ref or err.max() > tol or abs(power - power_ref) > tol * abs(power_ref):
@@ -531,10 +551,11 @@ def main(argv=None) -> None:
     timed["copy into sorted order"] = to_sorted
     meta["copy into sorted order"] = ("", "")
     names = list(timed)
+    clock = timer(T)
     times = {k: [] for k in names}
     for r in range(args.rounds):
         for k in names[r % len(names):] + names[:r % len(names)]:
-            times[k].append(cpu_time(timed[k]))
+            times[k].append(clock(timed[k]))
     kept = statistics.median(times["kept"])
     for k in names:
         t = statistics.median(times[k])
