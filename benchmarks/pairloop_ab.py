@@ -30,7 +30,6 @@ the functions' docstrings):
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import statistics
 import time
@@ -45,7 +44,7 @@ from sphcli.rundir.runfile import open_run  # noqa: E402
 from sphcli.solver import rhs  # noqa: E402
 from sphcli.solver.constants import VISC_MONAGHAN, VISC_MORRIS  # noqa: E402
 from sphcli.solver.rhs import P, SUPPORT_Q2, U, V, VOL, X, Y  # noqa: E402
-from sphcli.solver.rhs_vectorised import SCRATCH_ROWS, wc2_block  # noqa: E402
+from sphcli.solver.rhs_vectorised import SCRATCH_ROWS, wc2_block, wc2_grad_factor  # noqa: E402
 from sphcli.solver.simulation import Simulation  # noqa: E402
 
 
@@ -227,13 +226,6 @@ def pairs_a_ghost(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya
 
 
 @nb.njit(inline="always")
-def f_of(r2, inv_h, sigma_h4):
-    """wc2_block's f for an in-range pair, the same expression (bit for bit)."""
-    a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-    return sigma_h4 * (-5.0 * a * a * a)
-
-
-@nb.njit(inline="always")
 def pairs_b_arith(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
                   Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
                   npair, power, wall):
@@ -281,7 +273,7 @@ def pairs_b_arith(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya
             npair += 1
             rx = xi - Xa[j]
             ry = yi - Ya[j]
-            f = f_of(rx * rx + ry * ry, inv_h, sigma_h4)
+            f = wc2_grad_factor(rx * rx + ry * ry, inv_h, sigma_h4)
             power, wall = ghost_terms(f, xi, yi, ui, vi, pi_, voli, vj, j, Xa, Ya, Ua, Va, Pa,
                                       eta2, morris, power, wall)
     buf[ii, 0] += s0
@@ -385,7 +377,7 @@ def pairs_b_idx(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, 
             npair += 1
             rx = xi - Xa[j]
             ry = yi - Ya[j]
-            f = f_of(rx * rx + ry * ry, inv_h, sigma_h4)
+            f = wc2_grad_factor(rx * rx + ry * ry, inv_h, sigma_h4)
             power, wall = ghost_terms(f, xi, yi, ui, vi, pi_, voli, vj, j, Xa, Ya, Ua, Va, Pa,
                                       eta2, morris, power, wall)
     buf[ii, 0] += s0

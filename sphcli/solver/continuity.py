@@ -7,14 +7,13 @@ the same sums, in the same order and with the same expressions, as the full symm
 (sphcli.solver.rhs._accumulate_pairs_once), so that drho is the same bit for bit
 (tests/test_pair_loops.py), at 0.6-0.7 of its cost: no pressure, viscous or power terms.
 """
-import math
-
 import numba as nb
 import numpy as np
 
 from ..kernels import WENDLAND_C2, grad_factor
 from .constants import DIFF_ANTUONO
 from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y, chunk_row
+from .rhs_vectorised import wc2_grad_factor
 
 
 @nb.njit(cache=True, inline="always")
@@ -40,8 +39,7 @@ def _wc2_continuity_of(i, n, xi, yi, ui, vi, voli, o, lo, nbr_start, nbr, Xa, Ya
         rx = T[0, t]
         ry = T[1, t]
         r2 = rx * rx + ry * ry
-        a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-        f = sigma_h4 * (-5.0 * a * a * a)         # kernels.grad_factor, Wendland C2
+        f = wc2_grad_factor(r2, inv_h, sigma_h4)
         T[0, t] = f * rx                          # grad_i W_ij
         T[1, t] = f * ry
     s0 = 0.0

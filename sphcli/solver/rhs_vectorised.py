@@ -24,6 +24,15 @@ def vectorised_pair_loop(pc):
 
 
 @nb.njit(cache=True, inline="always")
+def wc2_grad_factor(r2, inv_h, sigma_h4):
+    """grad_i W_ij = f r_ij for Wendland C2 (kernels.grad_factor times sigma/h^4), without its
+    q >= 2 branch: the vectorised passes zero f beyond the support themselves. One expression
+    for every vectorised pass, so that their results stay the same bit for bit."""
+    a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
+    return sigma_h4 * (-5.0 * a * a * a)
+
+
+@nb.njit(cache=True, inline="always")
 def wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
     """The arithmetic of m pairs, from the gathered differences in T (rows rx, ry, u_ij, v_ij,
     p_i + p_j) to the pair's terms (rows s = u_ij.gradW, force x, force y, viscous power, f;
@@ -38,8 +47,7 @@ def wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
             vij = T[3, t]
             ps = T[4, t]
             r2 = rx * rx + ry * ry
-            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
+            f = wc2_grad_factor(r2, inv_h, sigma_h4)
             f = f if r2 < r2_support else 0.0
             gx = f * rx
             gy = f * ry
@@ -58,8 +66,7 @@ def wc2_block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
             vij = T[3, t]
             ps = T[4, t]
             r2 = rx * rx + ry * ry
-            a = 1.0 - 0.5 * (math.sqrt(r2) * inv_h)
-            f = sigma_h4 * (-5.0 * a * a * a)    # kernels.grad_factor, Wendland C2
+            f = wc2_grad_factor(r2, inv_h, sigma_h4)
             f = f if r2 < r2_support else 0.0
             gx = f * rx
             gy = f * ry
