@@ -46,33 +46,39 @@ def max_displacement(n, X, Y, xb, yb):
     return math.sqrt(d)
 
 
+@nb.njit(cache=True, inline="always")
+def _health_of(i, X, Y, U, V, RHO, L, H, rho0, band):
+    """Particle i's health code: the first of its problems in the order of HEALTH_MESSAGES."""
+    if not (np.isfinite(X[i]) and np.isfinite(Y[i]) and np.isfinite(U[i])
+            and np.isfinite(V[i]) and np.isfinite(RHO[i])):
+        return NOT_FINITE
+    if X[i] < 0.0 or X[i] > L or Y[i] < -H or Y[i] > H:
+        return LEFT_TANK
+    if abs(RHO[i] / rho0 - 1.0) > band:
+        return DENSITY_BAND
+    return HEALTHY
+
+
 @nb.njit(cache=True, parallel=True)
 def _count_unhealthy(n, X, Y, U, V, RHO, L, H, rho0, band):
-    """The number of particles `check_health` would stop at: one parallel, branch-free pass
-    (the step's common case is none)."""
+    """The number of particles `check_health` would stop at, in one parallel pass (the step's
+    common case is none)."""
     bad = 0
     for i in nb.prange(n):
-        finite = (np.isfinite(X[i]) & np.isfinite(Y[i]) & np.isfinite(U[i]) & np.isfinite(V[i])
-                  & np.isfinite(RHO[i]))
-        inside = (X[i] >= 0.0) & (X[i] <= L) & (Y[i] >= -H) & (Y[i] <= H)
-        in_band = abs(RHO[i] / rho0 - 1.0) <= band
-        bad += 0 if finite & inside & in_band else 1
+        bad += 0 if _health_of(i, X, Y, U, V, RHO, L, H, rho0, band) == HEALTHY else 1
     return bad
 
 
 @nb.njit(cache=True)
 def check_health(n, X, Y, U, V, RHO, L, H, rho0, band):
-    """Return (code, particle) of the first problem found, or (HEALTHY, -1)."""
+    """Return (code, particle) of the first problem found, or (HEALTHY, -1); the serial scan for
+    the first one runs only when the parallel count finds any."""
     if _count_unhealthy(n, X, Y, U, V, RHO, L, H, rho0, band) == 0:
         return HEALTHY, -1
     for i in range(n):
-        if not (np.isfinite(X[i]) and np.isfinite(Y[i]) and np.isfinite(U[i])
-                and np.isfinite(V[i]) and np.isfinite(RHO[i])):
-            return NOT_FINITE, i
-        if X[i] < 0.0 or X[i] > L or Y[i] < -H or Y[i] > H:
-            return LEFT_TANK, i
-        if abs(RHO[i] / rho0 - 1.0) > band:
-            return DENSITY_BAND, i
+        code = _health_of(i, X, Y, U, V, RHO, L, H, rho0, band)
+        if code != HEALTHY:
+            return code, i
     return HEALTHY, -1
 
 
