@@ -59,6 +59,17 @@ def rk4_final(n, F, du, dv, drho, base, acc, dt):
         RHO[i] = base[4, i] + s * (acc[4, i] + drho[i])
 
 
+@nb.njit(cache=True, inline="always")
+def _keep_state(i, X, Y, U, V, RHO, base):
+    """base[:, i] = particle i's (x, y, u, v, rho): the step's start, and the last good state
+    should the step fail (driver._write_last_good reads it in this order)."""
+    base[0, i] = X[i]
+    base[1, i] = Y[i]
+    base[2, i] = U[i]
+    base[3, i] = V[i]
+    base[4, i] = RHO[i]
+
+
 @nb.njit(cache=True, parallel=True)
 def save_base(n, F, base):
     X = F[0]   # one view per statement (see rk4_stage)
@@ -67,11 +78,7 @@ def save_base(n, F, base):
     V = F[3]
     RHO = F[4]
     for i in nb.prange(n):
-        base[0, i] = X[i]
-        base[1, i] = Y[i]
-        base[2, i] = U[i]
-        base[3, i] = V[i]
-        base[4, i] = RHO[i]
+        _keep_state(i, X, Y, U, V, RHO, base)
 
 
 # -- kick-drift-kick (velocity Verlet with the density drifting beside the positions) ----------
@@ -92,11 +99,7 @@ def kdk_open(n, F, base, a_keep, du, dv, dt):
     RHO = F[4]
     half = 0.5 * dt
     for i in nb.prange(n):
-        base[0, i] = X[i]
-        base[1, i] = Y[i]
-        base[2, i] = U[i]
-        base[3, i] = V[i]
-        base[4, i] = RHO[i]
+        _keep_state(i, X, Y, U, V, RHO, base)
         a_keep[0, i] = du[i]
         a_keep[1, i] = dv[i]
         U[i] += half * du[i]
