@@ -26,6 +26,12 @@ the functions' docstrings):
             pair); the sums pass reads the rows at those positions
   f32       b_gather with float32 pair geometry and arithmetic, float64 sums (not bit-identical:
             the check prints its relative error instead)
+  rcp32     b_gather with 1/(r^2 + eta^2) from a float32 division and one Newton step in
+            float64 (not bit-identical: ~1e-14 relative)
+Cost probes (Monaghan's term; they compute something else, so --no-check or read their error
+as a check that they ran): b_gather with the square root left out (no_sqrt), the division
+replaced by a product (no_div), the whole arithmetic pass left out (no_arith): what each part
+of the loop costs.
 """
 from __future__ import annotations
 
@@ -282,53 +288,105 @@ def pairs_b_arith(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya
     return npair, power, wall
 
 
-@nb.njit(inline="always")
-def pairs_b_gather(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
-                   Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
-                   npair, power, wall):
+def compacted_pairs(arithmetic):
     """Compaction in the gather pass (T has 6 rows: j in row 5 as int64 bits): only the
-    in-range pairs reach the arithmetic and sums passes, in the same order."""
-    k0 = nbr_start[i]
-    m = nbr_start[i + 1] - k0
-    TI = T.view(np.int64)
-    w = 0
-    for t in range(m):
-        j = nbr[k0 + t]
-        rx = xi - Xa[j]
-        ry = yi - Ya[j]
-        T[0, w] = rx
-        T[1, w] = ry
-        T[2, w] = ui - Ua[j]
-        T[3, w] = vi - Va[j]
-        T[4, w] = pi_ + Pa[j]
-        TI[5, w] = j
-        w += 1 if rx * rx + ry * ry < r2_support else 0
-    wc2_block(w, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
-    s0 = s1 = s2 = 0.0
-    for t in range(w):
-        j = TI[5, t]
-        vj = VOLa[j]
-        s = T[0, t]
-        fx = T[1, t]
-        fy = T[2, t]
-        s0 += s * vj
-        s1 += fx * vj
-        s2 += fy * vj
-        if j < n:
-            npair += 2
-            jj = o + j - lo
-            buf[jj, 0] += s * voli
-            buf[jj, 1] -= fx * voli
-            buf[jj, 2] -= fy * voli
-            power += voli * vj * T[3, t]
-        else:
-            npair += 1
-            power, wall = ghost_terms(T[4, t], xi, yi, ui, vi, pi_, voli, vj, j, Xa, Ya, Ua, Va,
-                                      Pa, eta2, morris, power, wall)
-    buf[ii, 0] += s0
-    buf[ii, 1] += s1
-    buf[ii, 2] += s2
-    return npair, power, wall
+    in-range pairs reach the arithmetic and sums passes, in the same order. With
+    `arithmetic` = wc2_block this is the kept loop's code (variant b_gather); the cost probes
+    below put another arithmetic pass in its place."""
+
+    @nb.njit(inline="always")
+    def pairs(i, n, xi, yi, ui, vi, pi_, voli, o, lo, nbr_start, nbr, Xa, Ya, Ua, Va,
+              Pa, VOLa, r2_support, inv_h, sigma_h4, kvisc, eta2, morris, T, buf, ii,
+              npair, power, wall):
+        k0 = nbr_start[i]
+        m = nbr_start[i + 1] - k0
+        TI = T.view(np.int64)
+        w = 0
+        for t in range(m):
+            j = nbr[k0 + t]
+            rx = xi - Xa[j]
+            ry = yi - Ya[j]
+            T[0, w] = rx
+            T[1, w] = ry
+            T[2, w] = ui - Ua[j]
+            T[3, w] = vi - Va[j]
+            T[4, w] = pi_ + Pa[j]
+            TI[5, w] = j
+            w += 1 if rx * rx + ry * ry < r2_support else 0
+        arithmetic(w, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris)
+        s0 = s1 = s2 = 0.0
+        for t in range(w):
+            j = TI[5, t]
+            vj = VOLa[j]
+            s = T[0, t]
+            fx = T[1, t]
+            fy = T[2, t]
+            s0 += s * vj
+            s1 += fx * vj
+            s2 += fy * vj
+            if j < n:
+                npair += 2
+                jj = o + j - lo
+                buf[jj, 0] += s * voli
+                buf[jj, 1] -= fx * voli
+                buf[jj, 2] -= fy * voli
+                power += voli * vj * T[3, t]
+            else:
+                npair += 1
+                power, wall = ghost_terms(T[4, t], xi, yi, ui, vi, pi_, voli, vj, j, Xa, Ya, Ua,
+                                          Va, Pa, eta2, morris, power, wall)
+        buf[ii, 0] += s0
+        buf[ii, 1] += s1
+        buf[ii, 2] += s2
+        return npair, power, wall
+
+    return pairs
+
+
+# Cost probes: the kept loop with one part of its arithmetic pass changed or left out, to
+# measure what that part costs (ninth sitting, README "Performance"). Monaghan's term only
+# (the default case); not results: no_sqrt, no_div and no_arith compute something else.
+PROBE_NO_SQRT, PROBE_NO_DIV, PROBE_RCP32, PROBE_NO_ARITH = range(4)
+
+
+def probe_block(probe):
+    """wc2_block's Monaghan branch with `probe` applied (a compile-time constant here)."""
+
+    @nb.njit(inline="always")
+    def block(m, T, r2_support, inv_h, sigma_h4, kvisc, eta2, morris):
+        if probe == PROBE_NO_ARITH:             # the pass left out: gather and sums alone
+            return
+        for t in range(m):
+            rx = T[0, t]
+            ry = T[1, t]
+            uij = T[2, t]
+            vij = T[3, t]
+            ps = T[4, t]
+            r2 = rx * rx + ry * ry
+            if probe == PROBE_NO_SQRT:          # q^2 in place of q
+                a = 1.0 - 0.5 * (r2 * inv_h)
+                f = sigma_h4 * (-5.0 * a * a * a)
+            else:
+                f = wc2_grad_factor(r2, inv_h, sigma_h4)
+            f = f if r2 < r2_support else 0.0
+            gx = f * rx
+            gy = f * ry
+            s = uij * gx + vij * gy
+            d = r2 + eta2
+            if probe == PROBE_NO_DIV:           # a product in place of the quotient
+                pij = (uij * rx + vij * ry) * d
+            elif probe == PROBE_RCP32:          # float32 reciprocal, one Newton step in float64
+                y = np.float64(np.float32(1.0) / np.float32(d))
+                pij = (uij * rx + vij * ry) * (y * (2.0 - d * y))
+            else:
+                pij = (uij * rx + vij * ry) / d
+            T[0, t] = s
+            T[1, t] = kvisc * (pij * gx) - ps * gx
+            T[2, t] = kvisc * (pij * gy) - ps * gy
+            T[3, t] = pij * s
+            T[4, t] = f
+
+    return block
 
 
 @nb.njit(inline="always")
@@ -514,13 +572,18 @@ VARIANTS = {
     "a": (make_loop(pairs_a), 5),
     "a_ghost": (make_loop(pairs_a_ghost), 5),
     "b_arith": (make_loop(pairs_b_arith), 5),
-    "b_gather": (make_loop(pairs_b_gather), 6),
+    "b_gather": (make_loop(compacted_pairs(wc2_block)), 6),
     "b_idx": (make_loop(pairs_b_idx), 5),
     "f32": (make_loop(pairs_f32), 6, np.float32),
+    "no_sqrt": (make_loop(compacted_pairs(probe_block(PROBE_NO_SQRT))), 6),
+    "no_div": (make_loop(compacted_pairs(probe_block(PROBE_NO_DIV))), 6),
+    "rcp32": (make_loop(compacted_pairs(probe_block(PROBE_RCP32))), 6),
+    "no_arith": (make_loop(compacted_pairs(probe_block(PROBE_NO_ARITH))), 6),
 }
 
 
-APPROXIMATE = {"f32"}     # variants that round on purpose: the check prints their error
+APPROXIMATE = {"f32", "rcp32", "no_sqrt", "no_div", "no_arith"}   # not bit-identical by design:
+# the check prints their error
 
 
 def call(name, sim, pc, buf, pw, scratch):
