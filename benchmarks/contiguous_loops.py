@@ -17,6 +17,10 @@ beyond 2h: 2 - 3 times the pairs within it, against 1.3 times in the Verlet list
             pairs whose bounding boxes lie within the radius (the GROMACS-style cluster list)
   rows4-f32 rows4 with the square root and the division in float32 (the sums in float64)
 
+Also the Verlet list itself, in the particles' own order, as runs of consecutive indices (`runs`;
+`runs4`: groups of 4 consecutive particles against the union of their runs; `--pad` lengthens
+runs to a multiple; `--tail-folding` compiles the variants with LLVM's masked loop tail).
+
 Every variant's per-particle sums, pair count and viscous power are checked against the kept
 loop's (fluid pairs only; to 1e-12 of the largest, 1e-5 for f32) before timing. Timing: one
 call, the variants in turns, medians over the rounds; on 1 thread by process CPU time, on more
@@ -35,6 +39,7 @@ import statistics
 import time
 from functools import partial
 
+import llvmlite.binding as llvm_binding  # noqa: E402
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -45,7 +50,9 @@ from sphcli.solver.rhs_vectorised import SCRATCH_ROWS  # noqa: E402
 from sphcli.solver.simulation import Simulation  # noqa: E402
 
 GROUP = 4          # particles per group (rows4) and per cluster (clusters)
-PAD = 8            # sorted arrays carry this many far-away dummy particles at the end
+TAIL_FOLDED = "predicate-else-scalar-epilogue"   # LLVM: fold a loop's tail into masked vectors
+TAIL_DEFAULT = "scalar-epilogue"                 # LLVM's default: a scalar remainder loop
+PAD = 16           # sorted arrays carry this many far-away dummy particles at the end
 SORTED_ROWS = (rhs.X, rhs.Y, rhs.U, rhs.V, rhs.P, rhs.VOL)
 
 
@@ -114,6 +121,93 @@ def group_ranges(n, cid_sorted, ncx, ncy, cell_start, kx, size):
             rng[g, d, 0] = i + 1 if d == 0 else cell_start[a]
             rng[g, d, 1] = cell_start[b + 1]
     return first[:ng].copy(), count[:ng].copy(), rng
+
+
+@nb.njit(cache=True)
+def list_runs(n, start, nbr, gap):
+    """The half list's fluid partners of each particle, in the particles' own order (no sort),
+    merged into runs of consecutive indices: rng[i, d] = [ja, jb), a gap of up to `gap`
+    unlisted indices taken into a run (evaluated, f = 0 beyond 2h). Returns rng with as many
+    runs per particle as the most any particle needs (empty runs pad the rest)."""
+    width = 0
+    for i in range(n):
+        js = np.sort(nbr[start[i]:start[i + 1]])
+        runs = 0
+        last = -(gap + 2)
+        for j in js:
+            if j - last > gap + 1:
+                runs += 1
+            last = j
+        width = max(width, runs)
+    rng = np.zeros((n, max(width, 1), 2), np.int64)
+    for i in range(n):
+        js = np.sort(nbr[start[i]:start[i + 1]])
+        d = -1
+        last = -(gap + 2)
+        for j in js:
+            if j - last > gap + 1:
+                d += 1
+                rng[i, d, 0] = j
+            rng[i, d, 1] = j + 1
+            last = j
+    return rng
+
+
+@nb.njit(cache=True)
+def group_union_runs(n, rng, size, gap):
+    """Groups of `size` consecutive indices and, per group, the union of its particles' runs
+    (sorted, merged where they overlap or lie within `gap` of each other)."""
+    ng = (n + size - 1) // size
+    first = np.arange(0, n, size)
+    count = np.minimum(size, n - first)
+    width = 0
+    D = rng.shape[1]
+    runs = np.empty((size * D, 2), np.int64)
+    out = np.zeros((ng, size * D, 2), np.int64)
+    for g in range(ng):
+        m = 0
+        for i in range(first[g], first[g] + count[g]):
+            for d in range(D):
+                if rng[i, d, 1] > rng[i, d, 0]:
+                    runs[m, 0] = rng[i, d, 0]
+                    runs[m, 1] = rng[i, d, 1]
+                    m += 1
+        order = np.argsort(runs[:m, 0])
+        k = -1
+        for t in order:
+            a, b = runs[t, 0], runs[t, 1]
+            if k >= 0 and a <= out[g, k, 1] + gap:
+                out[g, k, 1] = max(out[g, k, 1], b)
+            else:
+                k += 1
+                out[g, k, 0] = a
+                out[g, k, 1] = b
+        width = max(width, k + 1)
+    return first, count, out[:, :max(width, 1)].copy()
+
+
+@nb.njit(cache=True)
+def pad_runs(rng, multiple, limit):
+    """Each run [ja, jb) lengthened to a multiple of `multiple` (the vector loop then never
+    enters its scalar remainder), overlapping runs merged; ends capped at `limit`. The added
+    candidates are masked as any other (j > i, r < 2h), so every pair is still met once."""
+    out = np.zeros_like(rng)
+    width = 0
+    for g in range(rng.shape[0]):
+        k = -1
+        for d in range(rng.shape[1]):
+            a, b = rng[g, d, 0], rng[g, d, 1]
+            if b <= a:
+                continue
+            b = min(a + multiple * ((b - a + multiple - 1) // multiple), limit)
+            if k >= 0 and a < out[g, k, 1]:
+                out[g, k, 1] = max(out[g, k, 1], b)
+            else:
+                k += 1
+                out[g, k, 0] = a
+                out[g, k, 1] = b
+        width = max(width, k + 1)
+    return out[:, :max(width, 1)].copy()
 
 
 @nb.njit(cache=True)
@@ -191,6 +285,77 @@ def make_pair_terms(f32: bool):
 
 
 PAIR_TERMS = {False: make_pair_terms(False), True: make_pair_terms(True)}
+
+
+def make_fixed_block_loop(width: int):
+    """`rows` over blocks of exactly `width` candidates (a compile-time trip count, so that the
+    candidate loop is one vector body without a scalar remainder): block d of particle i covers
+    [ja, ja + width), the candidates from ja + length on masked (f = 0)."""
+    terms = PAIR_TERMS[False]
+    fm = {"reassoc", "contract", "nsz"}
+
+    @nb.njit(fastmath=fm, parallel=True)
+    def fixed_blocks(S, blk, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
+        XS, YS, US, VS, PS, WS = S[0], S[1], S[2], S[3], S[4], S[5]
+        for ch in nb.prange(bounds.size - 1):
+            A0 = acc[ch, 0]
+            A1 = acc[ch, 1]
+            A2 = acc[ch, 2]
+            acc[ch] = 0.0
+            power = 0.0
+            pairs = 0
+            for i in range(bounds[ch], bounds[ch + 1]):
+                xi, yi, ui, vi, pi_, wi = XS[i], YS[i], US[i], VS[i], PS[i], WS[i]
+                s0 = s1 = s2 = pw = 0.0
+                cnt = 0
+                for d in range(blk.shape[1]):
+                    ja, ln = blk[i, d, 0], blk[i, d, 1]
+                    if ln == 0:
+                        break
+                    xs = XS[ja:ja + width]
+                    ys = YS[ja:ja + width]
+                    us = US[ja:ja + width]
+                    vs = VS[ja:ja + width]
+                    ps = PS[ja:ja + width]
+                    ws = WS[ja:ja + width]
+                    B0 = A0[ja:ja + width]
+                    B1 = A1[ja:ja + width]
+                    B2 = A2[ja:ja + width]
+                    for t in range(width):
+                        s, fx, fy, p, c = terms(xi, yi, ui, vi, pi_, xs[t], ys[t], us[t], vs[t],
+                                                ps[t], t < ln, r2s, inv_h, sigma_h4, kvisc, eta2)
+                        wj = ws[t]
+                        s0 += s * wj
+                        s1 += fx * wj
+                        s2 += fy * wj
+                        pw += p * wj
+                        cnt += c
+                        B0[t] += s * wi
+                        B1[t] -= fx * wi
+                        B2[t] -= fy * wi
+                A0[i] += s0
+                A1[i] += s1
+                A2[i] += s2
+                power += wi * pw
+                pairs += 2 * cnt
+            out[ch, 0] = kvisc * power
+            out[ch, 1] = pairs
+
+    return fixed_blocks
+
+
+def runs_to_blocks(rng: np.ndarray, width: int) -> np.ndarray:
+    """The runs [ja, jb) cut into blocks of at most `width`: blk[i, d] = (ja, length)."""
+    per = np.where(rng[:, :, 1] > rng[:, :, 0], -(-(rng[:, :, 1] - rng[:, :, 0]) // width), 0)
+    blk = np.zeros((rng.shape[0], max(int(per.sum(1).max()), 1), 2), np.int64)
+    for i in range(rng.shape[0]):
+        d = 0
+        for ja, jb in rng[i]:
+            while jb > ja:
+                blk[i, d] = ja, min(width, jb - ja)
+                ja += width
+                d += 1
+    return blk
 
 
 def make_loops(f32: bool):
@@ -355,7 +520,10 @@ def make_loops(f32: bool):
         return power
 
     @nb.njit(fastmath=fm, parallel=True)
-    def rows4(S, first, count, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2):
+    def rows4(S, first, count, rng, bounds, acc, out, r2s, inv_h, sigma_h4, kvisc, eta2,
+              mask_all=False):
+        """mask_all: every range keeps only the j after each particle's own (not just the
+        group's own row, d = 0): the union runs of `runs4`."""
         XS, YS, US, VS, PS, WS = S[0], S[1], S[2], S[3], S[4], S[5]
         for ch in nb.prange(bounds.size - 1):
             A0 = acc[ch, 0]
@@ -371,7 +539,7 @@ def make_loops(f32: bool):
                 for d in range(rng.shape[1]):
                     ja, jb = rng[g, d, 0], rng[g, d, 1]
                     if jb > ja:
-                        pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, k, d == 0, ja, jb, A0,
+                        pairs += 2 * block4(XS, YS, US, VS, PS, WS, i0, k, mask_all or d == 0, ja, jb, A0,
                                             A1, A2, acc_i, r2s, inv_h, sigma_h4, kvisc, eta2)
                 power += add_group_sums(A0, A1, A2, WS, acc_i, i0, k)
             out[ch, 0] = kvisc * power
@@ -453,6 +621,15 @@ def main(argv=None) -> None:
                     help="cell side / search radius (2h + skin)")
     ap.add_argument("--steps", type=int, default=5, help="steps taken before the state is used")
     ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--gap", type=int, nargs="+", default=[0, 1, 2],
+                    help="runs variant: unlisted indices a run may bridge")
+    ap.add_argument("--tail-folding", action="store_true",
+                    help="compile the variants' loops with LLVM's masked tail (the kept loop "
+                         "as it is)")
+    ap.add_argument("--pad", type=int, nargs="*", default=[4, 8, 16],
+                    help="runs variants with each run lengthened to a multiple of these")
+    ap.add_argument("--block-width", type=int, nargs="*", default=[4, 8, 12, 16],
+                    help="runs variant in fixed-width blocks of these many candidates")
     ap.add_argument("--threads", type=int, default=1,
                     help="numba threads, one chunk each (timed by wall clock when > 1)")
     args = ap.parse_args(argv)
@@ -504,6 +681,8 @@ def main(argv=None) -> None:
     print("|---|---|---|---|---|")
     timed = {"kept": lambda: rhs.symmetric_rhs(*kept_args)}
     meta = {"kept": ("", f"{start[n] / n:.1f} listed")}
+    if args.tail_folding:                 # LLVM's masked tail for the variants' loops only
+        llvm_binding.set_option("", f"-prefer-predicate-over-epilogue={TAIL_FOLDED}")
     loops = {False: make_loops(False), True: make_loops(True)}
     for cell_frac in args.cell:
         cell = cell_frac * radius
@@ -548,6 +727,88 @@ def main(argv=None) -> None:
                                      f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
                 timed[label] = (lambda call=call, f32=f32: call(loops[f32]))
                 meta[label] = (f"{cell_frac}", f"{cand / n:.1f}" + (f" (error {err.max():.1e})" if f32 else ""))
+    # the Verlet list itself as runs of consecutive indices, in the particles' own order
+    S_own = np.zeros((len(SORTED_ROWS), n + PAD))
+    S_own[0, n:] = 1e9 * np.arange(1, PAD + 1)
+    for k, row in enumerate(SORTED_ROWS):
+        S_own[k, :n] = F[row, :n]
+    first_own = np.arange(n, dtype=np.int64)
+    acc = np.zeros((T, 3, n + PAD))
+    res = np.zeros((T, 2))
+    scalars = (r2s, inv_h, pc.sigma_h4, pc.kvisc, pc.eta2)
+    for gap in args.gap:
+        rng_own = list_runs(n, start, nbr, gap)
+        width = np.clip(rng_own[:, :, 1] - rng_own[:, :, 0], 0, None).sum(1)
+        nruns = int((rng_own[:, :, 1] > rng_own[:, :, 0]).sum())
+        b_own = chunks_by_work(width, T)
+        call = partial(call_rows, S_own, first_own, rng_own, b_own, acc, res, scalars)
+        label = f"runs, gap {gap}"
+        call(loops[False])
+        power, pairs = res[:, 0].sum(), int(res[:, 1].sum())
+        sums = acc[:, :, :n].sum(axis=0)
+        err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
+        if pairs != pairs_ref or err.max() > 1e-12 or abs(power - power_ref) > 1e-12 * abs(power_ref):
+            raise SystemExit(f"{label}: differs from the kept loop (pairs {pairs} / "
+                             f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
+        timed[label] = (lambda call=call: call(loops[False]))
+        meta[label] = ("", f"{width.sum() / n:.1f} ({nruns / n:.1f} runs)")
+        f4, c4, r4 = group_union_runs(n, rng_own, GROUP, gap)
+        for mult in args.pad:
+            rp = pad_runs(rng_own, mult, n + PAD)
+            r4p = pad_runs(r4, mult, n + PAD)
+            for lab, fn, arg, work in (
+                    (f"runs, gap {gap}, padded to {mult}", loops[False][0],
+                     (S_own, first_own, rp), np.clip(rp[:, :, 1] - rp[:, :, 0], 0, None).sum(1)),
+                    (f"runs4, gap {gap}, padded to {mult}", loops[False][1],
+                     (S_own, f4, c4, r4p), np.clip(r4p[:, :, 1] - r4p[:, :, 0], 0, None).sum(1) * c4)):
+                bb = chunks_by_work(work, T)
+                extra = (True,) if fn is loops[False][1] else ()
+                cp = partial(fn, *arg, bb, acc, res, *scalars, *extra)
+                cp()
+                power, pairs = res[:, 0].sum(), int(res[:, 1].sum())
+                sums = acc[:, :, :n].sum(axis=0)
+                err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
+                if pairs != pairs_ref or err.max() > 1e-12 or abs(power - power_ref) > 1e-12 * abs(power_ref):
+                    raise SystemExit(f"{lab}: differs from the kept loop (pairs {pairs} / "
+                                     f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
+                timed[lab] = cp
+                meta[lab] = ("", f"{work.sum() / n:.1f}")
+        w4 = np.clip(r4[:, :, 1] - r4[:, :, 0], 0, None).sum(1) * c4
+        b_4 = chunks_by_work(w4, T)
+        call4 = partial(loops[False][1], S_own, f4, c4, r4, b_4, acc, res, *scalars, True)
+        label4 = f"runs4 (groups of {GROUP}), gap {gap}"
+        call4()
+        power, pairs = res[:, 0].sum(), int(res[:, 1].sum())
+        sums = acc[:, :, :n].sum(axis=0)
+        err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
+        if pairs != pairs_ref or err.max() > 1e-12 or abs(power - power_ref) > 1e-12 * abs(power_ref):
+            raise SystemExit(f"{label4}: differs from the kept loop (pairs {pairs} / "
+                             f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
+        timed[label4] = call4
+        meta[label4] = ("", f"{w4.sum() / n:.1f} ({(r4[:, :, 1] > r4[:, :, 0]).sum() / f4.size:.1f} runs a group)")
+        for bw in args.block_width if gap == args.gap[0] else ():
+            blk = runs_to_blocks(rng_own, bw)
+            nblk = int((blk[:, :, 1] > 0).sum())
+            fixed = make_fixed_block_loop(bw)
+            b_blk = chunks_by_work((blk[:, :, 1] > 0).sum(1), T)
+            callb = partial(fixed, S_own, blk, b_blk, acc, res, *scalars)
+            labelb = f"runs in blocks of {bw}, gap {gap}"
+            callb()
+            power, pairs = res[:, 0].sum(), int(res[:, 1].sum())
+            sums = acc[:, :, :n].sum(axis=0)
+            err = np.abs(sums - ref).max(axis=1) / np.abs(ref).max(axis=1)
+            if pairs != pairs_ref or err.max() > 1e-12 or abs(power - power_ref) > 1e-12 * abs(power_ref):
+                raise SystemExit(f"{labelb}: differs from the kept loop (pairs {pairs} / "
+                                 f"{pairs_ref}, sums {err.max():.2e}, power {power} / {power_ref})")
+            timed[labelb] = callb
+            meta[labelb] = ("", f"{nblk * bw / n:.1f} ({nblk / n:.1f} blocks)")
+    if args.tail_folding:
+        llvm_binding.set_option("", f"-prefer-predicate-over-epilogue={TAIL_DEFAULT}")
+        later = make_loops(False)[1]          # compiled after the reset: the check that it took
+        call_l = partial(later, S_own, f4, c4, r4, b_4, acc, res, *scalars, True)
+        call_l()
+        timed["runs4, compiled after the option's reset"] = call_l
+        meta["runs4, compiled after the option's reset"] = ("", "")
     timed["copy into sorted order"] = to_sorted
     meta["copy into sorted order"] = ("", "")
     names = list(timed)
