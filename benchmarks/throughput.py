@@ -54,7 +54,8 @@ class Config:
                                                            f"solver.pair_scheme={scheme}",
                                                            f"solver.neighbour_skin={skin}"])
         self.H_dx, self.dx_h, self.threads = H_dx, dx_h, threads
-        self.label = f"{integrator} @ {self.case.time.cfl:g}"
+        self.label = f"{integrator} @ {self.case.time.cfl:g}" + (
+            "" if scheme == "symmetric" else f", {scheme}")
         self.sim = Simulation(self.case)
         n = self.sim.n
         self.steps = steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
@@ -96,8 +97,10 @@ def main():
     ap.add_argument("--kernel", default="wendland_c2")
     ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~5e5 particle-evaluations)")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--scheme", default="symmetric", choices=["symmetric", "gather"],
-                    help="pair loop: symmetric (default) or gather (the straightforward one)")
+    ap.add_argument("--scheme", nargs="+", default=["symmetric"],
+                    choices=["symmetric", "runs", "gather"],
+                    help="pair loop(s): symmetric (default), runs, or gather (the "
+                         "straightforward one); several are timed in turns")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
     ap.add_argument("--integrator", type=integrator_spec, nargs="+", default=[("rk4", None)],
@@ -110,11 +113,11 @@ def main():
         CLOCK = time.process_time
     print(f"machine: {platform.processor() or platform.machine()}, numba {numba.__version__}, "
           f"{numba.config.NUMBA_NUM_THREADS} hardware threads; kernel {a.kernel}; "
-          f"pair loop {a.scheme}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "
+          f"pair loop {' and '.join(a.scheme)}, skin {a.skin} h; medians of {a.repeats} timings taken in turns "
           f"(every set-up once per round, so that machine noise hits them alike)")
-    configs = [Config(H_dx, dx_h, th, a.kernel, a.scheme, a.skin, a.steps, name, cfl)
+    configs = [Config(H_dx, dx_h, th, a.kernel, scheme, a.skin, a.steps, name, cfl)
                for dx_h in a.dx_h for H_dx in a.H_dx for name, cfl in a.integrator
-               for th in a.threads]
+               for scheme in a.scheme for th in a.threads]
     for _ in range(a.repeats):
         for cfg in configs:
             cfg.time_once()

@@ -147,7 +147,11 @@ class SolverSettings(_Model):
     # 1 thread; the list grows as (2 + skin)^2, ~12 bytes per particle from 0.1 to 0.2)
     neighbour_skin: float = _finite(0.2, ge=0, le=1)
     threads: int = Field(0, ge=0, le=4096)
-    pair_scheme: Literal["symmetric", "gather"] = "symmetric"
+    # "symmetric": each pair once; "runs": the same sums over runs of consecutive indices
+    # (faster; Wendland C2 without density diffusion, docs/method.md §5.5); "auto" (default):
+    # runs where it applies, symmetric otherwise; "gather": each particle over all its
+    # neighbours (the straightforward reference)
+    pair_scheme: Literal["auto", "symmetric", "runs", "gather"] = "auto"
 
 
 class Case(_Model):
@@ -176,7 +180,24 @@ class Case(_Model):
             value = getattr(self, what)
             if not math.isfinite(value) or value < 0 or (value == 0 and what != "nu"):
                 raise _Invalid("physics", value, f"derived {what} must be finite and positive; check H, L, g, Re")
+        if self.solver.pair_scheme == "runs" and not self._runs_apply:
+            raise _Invalid("solver.pair_scheme", "runs",
+                           "is written for the wendland_c2 kernel without density diffusion; "
+                           "use symmetric or auto")
         return self
+
+    @property
+    def _runs_apply(self) -> bool:
+        return self.discretization.kernel == "wendland_c2" and self.diffusion_delta == 0
+
+    @property
+    def pair_loop(self) -> str:
+        """The pair loop the solver runs: solver.pair_scheme with "auto" resolved (runs where it
+        applies, symmetric otherwise)."""
+        scheme = self.solver.pair_scheme
+        if scheme == "auto":
+            return "runs" if self._runs_apply else "symmetric"
+        return scheme
 
     @property
     def L(self) -> float:

@@ -54,6 +54,10 @@ def force_chunks(sim: Simulation, chunks: int):
     sim.bounds = np.zeros(chunks + 1, np.int64)
     sim.offsets = np.zeros(chunks + 1, np.int64)
     sim._partition()
+    if sim.runs:
+        sim.gbounds = np.zeros(chunks + 1, np.int64)
+        sim.goffsets = np.zeros(chunks + 1, np.int64)
+        sim._build_runs()
 
 
 def run_both(sets: dict, chunks: int | None = None):
@@ -151,8 +155,9 @@ def test_continuity_pass_gives_the_full_evaluations_density_rate_bit_for_bit(opt
     """The kick-drift-kick midpoint's continuity-only pass (sphcli.solver.continuity) sums what
     the full symmetric loop sums for drho/dt, in its order: drho and P_diff are the same bit for
     bit, on a moved state, through the vectorised path (Wendland C2, no diffusion) and the
-    scalar one."""
-    sim = Simulation(case(OPTIONS[option]))
+    scalar one. (The runs loop, which "auto" takes for the full pass, sums in another order:
+    its drho agrees to round-off, tests/test_pair_runs.py.)"""
+    sim = Simulation(case(OPTIONS[option], pair_scheme="symmetric"))
     sim.pc = sim.pc._replace(vectorise=vectorise)
     force_chunks(sim, chunks)
     for _ in range(5):

@@ -24,6 +24,7 @@ from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
+from .rhs_runs import GROUP, count_runs, fill_runs, runs_rhs
 from .rhs_vectorised import SCRATCH_ROWS
 from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
                        symmetric_shift_sums)
@@ -50,7 +51,10 @@ class Simulation:
         self.kdk = case.time.integrator == "kdk"
         # "symmetric": each pair once, applied to both particles (fast path, default);
         # "gather": each particle sums over all its neighbours (the straightforward reference)
-        self.symmetric = case.solver.pair_scheme == "symmetric"
+        # "runs": the symmetric sums over runs of consecutive indices (rhs_runs; the half list
+        # and the symmetric chunks stay, for the other passes)
+        self.runs = case.pair_loop == "runs"
+        self.symmetric = case.pair_loop in ("symmetric", "runs")
         init = initial_state(case, self.c)
         self.n = n = init["x"].size
         self.band = 2.0 * self.c.h + self.c.skin
@@ -83,6 +87,15 @@ class Simulation:
             self.offsets = np.zeros(chunks + 1, np.int64)
             self.buf = np.zeros((0, (5 if self.antuono else 4) if self.c.delta > 0.0 else 3))
             self.scratch = np.zeros((chunks, SCRATCH_ROWS, 0))  # per chunk: one list's pair terms
+        if self.runs:            # groups of rhs_runs.GROUP particles and their runs
+            ng = (n + GROUP - 1) // GROUP
+            self.run_start = np.zeros(ng + 1, np.int64)
+            self.run_ranges = np.zeros((0, 2), np.int32)
+            self.has_ghosts = np.zeros(ng, np.int8)
+            self.gbounds = np.zeros(chunks + 1, np.int64)
+            self.goffsets = np.zeros(chunks + 1, np.int64)
+            self.bufc = np.zeros((3, 0))
+            self.run_bits = np.zeros((0, 0), np.uint64)   # per chunk: one bit per fluid particle
         else:
             self.power_work = np.zeros((3, n))
         self.pairs = 0           # pair interactions (r < 2h) of the last evaluation
@@ -144,6 +157,8 @@ class Simulation:
             fill_neighbours(*grid, self.nbr_start, self.nbr)
         if self.symmetric:
             self._partition()
+        if self.runs:
+            self._build_runs()
         self.xb[:] = F[X, :n]
         self.yb[:] = F[Y, :n]
         self.rebuilds += 1
@@ -162,6 +177,37 @@ class Simulation:
         longest = int(np.diff(self.nbr_start).max()) if self.n else 0
         if self.scratch.shape[0] != chunks or self.scratch.shape[2] < longest:
             self.scratch = np.zeros((chunks, SCRATCH_ROWS, longest + 16))
+
+    def _build_runs(self):
+        """Each group's runs (rhs_runs), chunks of groups with equal numbers of stored pairs,
+        and each chunk's columns of bufc (a view of buf's memory: the passes that use buf run
+        at other times)."""
+        n, ng = self.n, self.run_start.size - 1
+        chunks = self.power_chunk.shape[0]
+        self.gbounds = balanced_bounds(self.nbr_start[np.minimum(np.arange(ng + 1) * GROUP, n)],
+                                       chunks)
+        if self.run_bits.shape[0] != chunks:
+            self.run_bits = np.zeros((chunks, (n >> 6) + 1), np.uint64)
+        words = self.scratch.view(np.int64).reshape(self.scratch.shape[0], -1)
+        count_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
+                   self.run_start, self.has_ghosts)
+        self.run_start[0] = 0
+        np.cumsum(self.run_start, out=self.run_start)
+        total = int(self.run_start[ng])
+        if total > self.run_ranges.shape[0]:
+            self.run_ranges = None
+            self.run_ranges = np.zeros((int(1.05 * total) + 64, 2), np.int32)
+        reach = np.zeros(chunks, np.int64)
+        fill_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
+                  self.run_start, self.run_ranges, reach)
+        self.goffsets[0] = 0
+        self.goffsets[1:] = np.cumsum(reach - self.gbounds[:-1] * GROUP)
+        need = 3 * int(self.goffsets[-1])
+        if need > self.buf.size:
+            cols = self.buf.shape[1]
+            self.buf = None
+            self.buf = np.zeros((need // cols + 64, cols))
+        self.bufc = self.buf.reshape(-1)[:need].reshape(3, need // 3)
 
     def _grow_ghosts(self):
         n, extra = self.n, self.parent.size
@@ -194,7 +240,11 @@ class Simulation:
         self._prepare_pair_sums()
         n, F = self.n, self.F
         args = (F, n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.du, self.dv)
-        if self.symmetric:
+        if self.runs:
+            out = runs_rhs(F, n, self.nbr_start, self.nbr, self.pc, self.drho, self.du, self.dv,
+                           self.gbounds, self.goffsets, self.run_start, self.run_ranges,
+                           self.has_ghosts, self.bufc, self.power_chunk)
+        elif self.symmetric:
             out = symmetric_rhs(*args, self.bounds, self.offsets, self.buf, self.power_chunk,
                                 self.scratch)
         else:
