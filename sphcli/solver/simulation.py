@@ -89,7 +89,7 @@ class Simulation:
             self.scratch = np.zeros((chunks, SCRATCH_ROWS, 0))  # per chunk: one list's pair terms
         if self.runs:            # groups of rhs_runs.GROUP particles and their runs
             ng = (n + GROUP - 1) // GROUP
-            self.run_start = np.zeros(ng + 1, np.int64)
+            self.run_start = np.zeros(ng + 1, np.int32)    # total runs: ~1.2 per particle
             self.run_ranges = np.zeros((0, 2), np.int32)
             self.has_ghosts = np.zeros(ng, np.int8)
             self.gbounds = np.zeros(chunks + 1, np.int64)
