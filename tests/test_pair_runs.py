@@ -78,11 +78,27 @@ def test_runs_loop_gives_the_symmetric_loops_sums_to_round_off(jitter, viscous, 
     assert abs(sym.power_wall) > 0 and abs(sym.power) > 0
 
 
-def test_runs_trajectory_follows_the_symmetric_one():
-    """60 RK4 steps with the list rebuilt on the way: the two schemes' particles stay within
+@pytest.mark.parametrize("jitter", [0.0, 0.4])
+@pytest.mark.parametrize("chunks", [1, 3])
+def test_runs_continuity_pass_gives_the_full_passs_density_rate(jitter, chunks):
+    """The kick-drift-kick midpoint's pass over the runs (drho alone) against the full pass
+    over the runs, on the same state: to 1e-12 of the largest value."""
+    sim = moved(Simulation(make_case("solver.pair_scheme=runs")), jitter=jitter)
+    force_chunks(sim, chunks)
+    sim.evaluate()
+    drho = sim.drho.copy()
+    sim.drho[:] = np.nan
+    sim.evaluate_continuity()
+    assert sim.continuity_evaluations == 1 and np.abs(drho).max() > 0
+    np.testing.assert_allclose(sim.drho, drho, rtol=0, atol=1e-12 * np.abs(drho).max())
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "kdk"])
+def test_runs_trajectory_follows_the_symmetric_one(integrator):
+    """60 steps with the list rebuilt on the way: the two schemes' particles stay within
     round-off of each other (measured 2e-15 m), and they moved."""
-    sym = Simulation(make_case("solver.pair_scheme=symmetric"))
-    runs = Simulation(make_case("solver.pair_scheme=runs"))
+    sym = Simulation(make_case("solver.pair_scheme=symmetric", f"time.integrator={integrator}"))
+    runs = Simulation(make_case("solver.pair_scheme=runs", f"time.integrator={integrator}"))
     y0 = sym.Y[:sym.n].copy()
     for _ in range(60):
         dt = sym.stable_dt()

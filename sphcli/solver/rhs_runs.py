@@ -354,7 +354,126 @@ def _finish_runs(F, n, pc, gbounds, goffsets, bufc, drho, du, dv):
         dv[i] = s2 * inv_rho - g
 
 
-_folded = [False]
+@nb.njit(cache=True, inline="always")
+def _continuity_against_run(Xa, Ya, Ua, Va, VOLa, i0, k, ja, jb, B0, acc_i, r2_support, inv_h,
+                            sigma_h4):
+    """The continuity sums alone (u_ij.gradW V) of `_group_against_run`: the kick-drift-kick
+    midpoint's pass (sphcli.solver.continuity), particle i's into acc_i[:, 0], the partners'
+    into B0."""
+    i1, i2, i3 = i0 + min(1, k - 1), i0 + min(2, k - 1), i0 + min(3, k - 1)
+    x0, y0, u0, v0, w0 = Xa[i0], Ya[i0], Ua[i0], Va[i0], VOLa[i0]
+    x1, y1, u1, v1 = Xa[i1], Ya[i1], Ua[i1], Va[i1]
+    x2, y2, u2, v2 = Xa[i2], Ya[i2], Ua[i2], Va[i2]
+    x3, y3, u3, v3 = Xa[i3], Ya[i3], Ua[i3], Va[i3]
+    w1 = VOLa[i1] if k > 1 else 0.0
+    w2 = VOLa[i2] if k > 2 else 0.0
+    w3 = VOLa[i3] if k > 3 else 0.0
+    xs = Xa[ja:jb]
+    ys = Ya[ja:jb]
+    us = Ua[ja:jb]
+    vs = Va[ja:jb]
+    ws = VOLa[ja:jb]
+    a0 = a1 = a2 = a3 = 0.0
+    for t in range(jb - ja):
+        j = ja + t
+        xj, yj, uj, vj, wj = xs[t], ys[t], us[t], vs[t], ws[t]
+        s0 = _continuity_term(x0, y0, u0, v0, xj, yj, uj, vj, j > i0, r2_support, inv_h,
+                              sigma_h4)
+        s1 = _continuity_term(x1, y1, u1, v1, xj, yj, uj, vj, (k > 1) & (j > i1), r2_support,
+                              inv_h, sigma_h4)
+        s2 = _continuity_term(x2, y2, u2, v2, xj, yj, uj, vj, (k > 2) & (j > i2), r2_support,
+                              inv_h, sigma_h4)
+        s3 = _continuity_term(x3, y3, u3, v3, xj, yj, uj, vj, (k > 3) & (j > i3), r2_support,
+                              inv_h, sigma_h4)
+        a0 += s0 * wj
+        a1 += s1 * wj
+        a2 += s2 * wj
+        a3 += s3 * wj
+        B0[t] += s0 * w0 + s1 * w1 + s2 * w2 + s3 * w3
+    acc_i[0, 0] += a0
+    acc_i[1, 0] += a1
+    acc_i[2, 0] += a2
+    acc_i[3, 0] += a3
+
+
+@nb.njit(cache=True, inline="always")
+def _continuity_term(xi, yi, ui, vi, xj, yj, uj, vj, ok, r2_support, inv_h, sigma_h4):
+    """u_ij . grad_i W_ij, 0 beyond 2h or where not ok (method.md §5.1)."""
+    rx = xi - xj
+    ry = yi - yj
+    r2 = rx * rx + ry * ry
+    f = wc2_grad_factor(r2, inv_h, sigma_h4)
+    f = f if ok & (r2 < r2_support) else 0.0
+    return (ui - uj) * (f * rx) + (vi - vj) * (f * ry)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=_FAST)
+def _accumulate_runs_continuity(F, n, nbr_start, nbr, pc, gbounds, goffsets, run_start, runs,
+                                has_ghosts, bufc):
+    """bufc row 0: sum_j u_ij.gradW V_j of each particle, chunk by chunk as in
+    `_accumulate_runs` (fluid pairs over the runs, ghost pairs from the Verlet list)."""
+    h, sigma_h4 = pc.h, pc.sigma_h4
+    Xa = F[X]     # one view per statement (see sphcli.solver.integrator)
+    Ya = F[Y]
+    Ua = F[U]
+    Va = F[V]
+    VOLa = F[VOL]
+    r2_support = SUPPORT_Q2 * h * h
+    inv_h = 1.0 / h
+    for c in nb.prange(gbounds.size - 1):
+        lo, o, o_end = gbounds[c] * GROUP, goffsets[c], goffsets[c + 1]
+        A0 = bufc[0, o:o_end]
+        A0[:] = 0.0
+        acc_i = np.zeros((GROUP, 4))
+        for g in range(gbounds[c], gbounds[c + 1]):
+            i0 = g * GROUP
+            k = min(GROUP, n - i0)
+            acc_i[:] = 0.0
+            for r in range(run_start[g], run_start[g + 1]):
+                ja, jb = runs[r, 0], runs[r, 1]
+                _continuity_against_run(Xa, Ya, Ua, Va, VOLa, i0, k, ja, jb,
+                                        A0[ja - lo:jb - lo], acc_i, r2_support, inv_h, sigma_h4)
+            for q in range(k):
+                i = i0 + q
+                A0[i - lo] += acc_i[q, 0]
+                if has_ghosts[g] == 0:
+                    continue
+                xi, yi, ui, vi = Xa[i], Ya[i], Ua[i], Va[i]
+                for kk in range(nbr_start[i], nbr_start[i + 1]):
+                    j = nbr[kk]
+                    if j >= n:
+                        A0[i - lo] += _continuity_term(xi, yi, ui, vi, Xa[j], Ya[j], Ua[j],
+                                                       Va[j], True, r2_support, inv_h,
+                                                       sigma_h4) * VOLa[j]
+
+
+@nb.njit(cache=True, parallel=True)
+def _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho):
+    """drho_i = rho_i sum_j u_ij.gradW V_j from the chunks' row 0."""
+    RHOa = F[RHO]
+    nchunk = gbounds.size - 1
+    for i in nb.prange(n):
+        s0 = 0.0
+        for c in range(nchunk):
+            lo = gbounds[c] * GROUP
+            k = goffsets[c] + i - lo
+            if i >= lo and k < goffsets[c + 1]:
+                s0 += bufc[0, k]
+        drho[i] = RHOa[i] * s0
+
+
+_folded = {"full": False, "continuity": False}   # compiled with the tails folded yet
+
+
+def _first_call_folded(which, fn, *args):
+    """fn(*args), the first call (which compiles it, or loads it from numba's cache) with the
+    loop tails folded (`tail_folded`)."""
+    if _folded[which]:
+        return fn(*args)
+    with tail_folded():
+        out = fn(*args)
+    _folded[which] = True
+    return out
 
 
 def runs_rhs(F, n, nbr_start, nbr, pc, drho, du, dv, gbounds, goffsets, run_start, runs,
@@ -362,13 +481,17 @@ def runs_rhs(F, n, nbr_start, nbr, pc, drho, du, dv, gbounds, goffsets, run_star
     """Fill drho, du, dv for the n fluid particles; return (directed interactions within 2h,
     P_nu, P_wall, P_diff = 0), as rhs.symmetric_rhs. The pair loop is compiled (or loaded from
     numba's cache) at the first call, with its loop tails folded (`tail_folded`)."""
-    args = (F, n, nbr_start, nbr, pc, gbounds, goffsets, run_start, runs, has_ghosts, bufc,
-            power_chunk)
-    if not _folded[0]:
-        with tail_folded():
-            pairs = _accumulate_runs(*args)
-        _folded[0] = True
-    else:
-        pairs = _accumulate_runs(*args)
+    pairs = _first_call_folded("full", _accumulate_runs, F, n, nbr_start, nbr, pc, gbounds,
+                               goffsets, run_start, runs, has_ghosts, bufc, power_chunk)
     _finish_runs(F, n, pc, gbounds, goffsets, bufc, drho, du, dv)
     return pairs, float(power_chunk[:, 0].sum()), float(power_chunk[:, 1].sum()), 0.0
+
+
+def runs_continuity(F, n, nbr_start, nbr, pc, drho, gbounds, goffsets, run_start, runs,
+                    has_ghosts, bufc):
+    """Fill drho alone (the kick-drift-kick midpoint, method.md §5.3) over the runs; return
+    P_diff = 0 (no density diffusion here), as continuity.symmetric_continuity."""
+    _first_call_folded("continuity", _accumulate_runs_continuity, F, n, nbr_start, nbr, pc,
+                       gbounds, goffsets, run_start, runs, has_ghosts, bufc)
+    _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho)
+    return 0.0

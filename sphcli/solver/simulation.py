@@ -24,7 +24,7 @@ from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
-from .rhs_runs import GROUP, count_runs, fill_runs, runs_rhs
+from .rhs_runs import GROUP, count_runs, fill_runs, runs_continuity, runs_rhs
 from .rhs_vectorised import SCRATCH_ROWS
 from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
                        symmetric_shift_sums)
@@ -255,14 +255,20 @@ class Simulation:
 
     def evaluate_continuity(self):
         """drho/dt alone at the current state (and self.power_diff), the same bit for bit as
-        `evaluate` gives (the symmetric loop; the gather reference evaluates in full)."""
+        `evaluate` gives with the symmetric loop, to round-off with the runs loop (the gather
+        reference evaluates in full)."""
         if not self.symmetric:
             self.evaluate()
             return
         self._prepare_pair_sums()
-        self.power_diff = float(symmetric_continuity(
-            self.F, self.n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho, self.bounds,
-            self.offsets, self.buf, self.scratch))
+        if self.runs:
+            self.power_diff = runs_continuity(
+                self.F, self.n, self.nbr_start, self.nbr, self.pc, self.drho, self.gbounds,
+                self.goffsets, self.run_start, self.run_ranges, self.has_ghosts, self.bufc)
+        else:
+            self.power_diff = float(symmetric_continuity(
+                self.F, self.n, self.nbr_start, self.nbr, self.pc, self.GR, self.drho,
+                self.bounds, self.offsets, self.buf, self.scratch))
         self.continuity_evaluations += 1
 
     def _prepare_pair_sums(self):
