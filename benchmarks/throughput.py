@@ -48,14 +48,14 @@ class Config:
         numba.set_num_threads(threads)
         extra = [] if integrator == "rk4" else [f"time.integrator={integrator}"]
         extra += [] if cfl is None else [f"time.cfl={cfl}"]
+        extra += [] if scheme == "default" else [f"solver.pair_scheme={scheme}"]
         self.case = load_case("cases/standing_wave.yaml", extra + [f"discretization.H_dx={H_dx}",
                                                            f"discretization.dx_h={dx_h}",
                                                            f"discretization.kernel={kernel}",
-                                                           f"solver.pair_scheme={scheme}",
                                                            f"solver.neighbour_skin={skin}"])
         self.H_dx, self.dx_h, self.threads = H_dx, dx_h, threads
         self.label = f"{integrator} @ {self.case.time.cfl:g}" + (
-            "" if scheme == "symmetric" else f", {scheme}")
+            "" if scheme == "default" else f", {scheme}")
         self.sim = Simulation(self.case)
         n = self.sim.n
         self.steps = steps or max(3, int(5e5 * (dx_h / 0.5) ** 2 / n))
@@ -97,10 +97,11 @@ def main():
     ap.add_argument("--kernel", default="wendland_c2")
     ap.add_argument("--steps", type=int, default=0, help="steps per timing (0: ~5e5 particle-evaluations)")
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--scheme", nargs="+", default=["symmetric"],
-                    choices=["symmetric", "runs", "gather"],
-                    help="pair loop(s): symmetric (default), runs, or gather (the "
-                         "straightforward one); several are timed in turns")
+    ap.add_argument("--scheme", nargs="+", default=["default"],
+                    choices=["default", "auto", "symmetric", "runs", "gather"],
+                    help="pair loop(s) (solver.pair_scheme): default (the case's, as a user "
+                         "gets it: auto, i.e. runs, since the eighth sitting), auto, symmetric, "
+                         "runs, or gather (the straightforward one); several are timed in turns")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
     ap.add_argument("--integrator", type=integrator_spec, nargs="+", default=[("rk4", None)],
