@@ -81,13 +81,19 @@ def main():
     ap.add_argument("--steps", type=int, default=5, help="steps per slice")
     ap.add_argument("--sort", nargs="+", default=["off", "on"] if HAS_SORT else ["off"],
                     choices=["off", "on"])
+    ap.add_argument("--scheme", default="auto", choices=["auto", "symmetric", "runs", "stored"],
+                    help="solver.pair_scheme to time (stored: the run's own; a run made before "
+                         "the eighth sitting stored symmetric)")
     a = ap.parse_args()
     numba.set_num_threads(1)
     run = open_run(a.run)
     case, ck = run.case, run.checkpoint()
+    if a.scheme != "stored":
+        case = case.model_copy(update={"solver": case.solver.model_copy(
+            update={"pair_scheme": a.scheme})})
     configs = [Config(label, case, state, s == "on", a.steps)
                for label, state in (("0 T", None), ("last", ck["state"])) for s in a.sort]
-    print(f"{case.name}: {configs[0].sim.n} fluid particles, last state at "
+    print(f"{case.name}: pair loop {case.pair_loop}, {configs[0].sim.n} fluid particles, last state at "
           f"{configs[-1].t0:.3g} T; {a.rounds} rounds of {a.slices} x {a.steps} steps per set-up, "
           f"1 thread, process CPU time, numba {numba.__version__}")
     for r in range(a.rounds):

@@ -35,9 +35,15 @@ def moved(sim: Simulation, steps: int = 5, jitter: float = 0.0, seed: int = 1) -
     return sim
 
 
-@pytest.mark.parametrize("jitter", [0.0, 0.4])
-def test_runs_are_exactly_the_union_of_each_groups_listed_fluid_partners(jitter):
-    sim = moved(Simulation(make_case("solver.pair_scheme=runs")), jitter=jitter)
+@pytest.mark.parametrize("jitter, tight", [(0.0, False), (0.4, False), (0.4, True)])
+def test_runs_are_exactly_the_union_of_each_groups_listed_fluid_partners(jitter, tight):
+    """After the first build (count, then fill) the runs are rebuilt in one pass into segments
+    sized from the last build; `tight`: no spare room, so that a segment overflows and the
+    build falls back to the two passes."""
+    sim = Simulation(make_case("solver.pair_scheme=runs"))
+    if tight:
+        sim.run_ranges = sim.run_ranges[:sim.run_start[-1]].copy()
+    sim = moved(sim, jitter=jitter)
     n, start, nbr = sim.n, sim.nbr_start, sim.nbr
     assert n % GROUP != 0                                  # a partial last group is covered
     ng = sim.run_start.size - 1

@@ -57,9 +57,9 @@ def _bit_position(b):
 
 
 @nb.njit(cache=True, inline="always")
-def _merged_runs(g, n, nbr_start, nbr, bits, words, runs, pos, write):
+def _merged_runs(g, n, nbr_start, nbr, bits, words, runs, pos, limit):
     """The fluid partners of group g's particles merged into runs [ja, jb) of consecutive
-    indices, in ascending order, written to runs[pos:] if `write`; returns (number of runs,
+    indices, in ascending order, written to runs[pos:limit] (as many as fit); returns (number of runs,
     whether the group has ghost partners). The partners are set as bits of `bits` (one per
     fluid particle, all zero between calls), the words touched listed in `words` and sorted
     (a dozen), and the runs read off those words: no sort of the partners themselves."""
@@ -98,10 +98,10 @@ def _merged_runs(g, n, nbr_start, nbr, bits, words, runs, pos, write):
             jb = base + (64 if after == 0 else _bit_position(after))
             if ja != end:                      # not the continuation from the word before
                 count += 1
-                if write:
+                if pos + count - 1 < limit:
                     runs[pos + count - 1, 0] = ja
             end = jb
-            if write:
+            if pos + count - 1 < limit:
                 runs[pos + count - 1, 1] = jb
             x = y & ~after
     return count, ghosts
@@ -113,9 +113,9 @@ def count_runs(n, nbr_start, nbr, gbounds, bits, words, run_start, has_ghosts):
     has_ghosts[g] = 1 if any particle of group g has ghost partners. Chunk c (a range of
     groups, gbounds) works in bits[c] (zero) and words[c]."""
     for c in nb.prange(gbounds.size - 1):
+        nowhere = np.empty((0, 2), np.int32)     # counted only: nothing written
         for g in range(gbounds[c], gbounds[c + 1]):
-            count, ghosts = _merged_runs(g, n, nbr_start, nbr, bits[c], words[c], words[c], 0,
-                                         False)
+            count, ghosts = _merged_runs(g, n, nbr_start, nbr, bits[c], words[c], nowhere, 0, 0)
             run_start[g + 1] = count
             has_ghosts[g] = 1 if ghosts else 0
 
@@ -127,10 +127,50 @@ def fill_runs(n, nbr_start, nbr, gbounds, bits, words, run_start, runs, reach):
     for c in nb.prange(gbounds.size - 1):
         hi = min(gbounds[c + 1] * GROUP, n)
         for g in range(gbounds[c], gbounds[c + 1]):
-            _merged_runs(g, n, nbr_start, nbr, bits[c], words[c], runs, run_start[g], True)
+            _merged_runs(g, n, nbr_start, nbr, bits[c], words[c], runs, run_start[g],
+                         run_start[g + 1])
             if run_start[g + 1] > run_start[g]:
                 hi = max(hi, runs[run_start[g + 1] - 1, 1])
         reach[c] = hi
+
+
+@nb.njit(cache=True, parallel=True)
+def fill_runs_in_segments(n, nbr_start, nbr, gbounds, bits, words, seg_start, run_start, runs,
+                          has_ghosts, reach):
+    """One-pass build when the run counts are roughly known (every rebuild after the first):
+    chunk c writes its groups' runs one after the other into runs[seg_start[c]:seg_start[c+1]],
+    then the segments are closed up into one CSR (what `count_runs` + `fill_runs` give).
+    Returns False, leaving the caller to build in two passes, if a chunk did not fit."""
+    chunks = gbounds.size - 1
+    seg_end = np.empty(chunks, np.int64)
+    for c in nb.prange(chunks):
+        pos = seg_start[c]
+        hi = min(gbounds[c + 1] * GROUP, n)
+        for g in range(gbounds[c], gbounds[c + 1]):
+            run_start[g] = pos
+            count, ghosts = _merged_runs(g, n, nbr_start, nbr, bits[c], words[c], runs, pos,
+                                         seg_start[c + 1])
+            has_ghosts[g] = 1 if ghosts else 0
+            pos += count
+            if count > 0 and pos <= seg_start[c + 1]:
+                hi = max(hi, runs[pos - 1, 1])
+        seg_end[c] = pos
+        reach[c] = hi
+    for c in range(chunks):
+        if seg_end[c] > seg_start[c + 1]:
+            return False
+    end = seg_end[0]
+    for c in range(1, chunks):                 # close the gaps, moving runs down
+        shift = seg_start[c] - end
+        if shift > 0:
+            for k in range(seg_start[c], seg_end[c]):
+                runs[k - shift, 0] = runs[k, 0]
+                runs[k - shift, 1] = runs[k, 1]
+            for g in range(gbounds[c], gbounds[c + 1]):
+                run_start[g] -= shift
+        end += seg_end[c] - seg_start[c]
+    run_start[gbounds[chunks]] = end
+    return True
 
 
 # -- the pair loop ---------------------------------------------------------------------------

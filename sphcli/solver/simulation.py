@@ -24,7 +24,8 @@ from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
                          fill_neighbours, fill_neighbours_in_segments, segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
-from .rhs_runs import GROUP, count_runs, fill_runs, runs_continuity, runs_rhs
+from .rhs_runs import (GROUP, count_runs, fill_runs, fill_runs_in_segments, runs_continuity,
+                       runs_rhs)
 from .rhs_vectorised import SCRATCH_ROWS
 from .shifting import (COLUMNS as SHIFT_COLUMNS, apply_shift, gather_shift_sums, surface_regions,
                        symmetric_shift_sums)
@@ -189,17 +190,24 @@ class Simulation:
         if self.run_bits.shape[0] != chunks:
             self.run_bits = np.zeros((chunks, (n >> 6) + 1), np.uint64)
         words = self.scratch.view(np.int64).reshape(self.scratch.shape[0], -1)
-        count_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
-                   self.run_start, self.has_ghosts)
-        self.run_start[0] = 0
-        np.cumsum(self.run_start, out=self.run_start)
-        total = int(self.run_start[ng])
-        if total > self.run_ranges.shape[0]:
-            self.run_ranges = None
-            self.run_ranges = np.zeros((int(1.05 * total) + 64, 2), np.int32)
         reach = np.zeros(chunks, np.int64)
-        fill_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
-                  self.run_start, self.run_ranges, reach)
+        done = False
+        if self.run_start[ng] > 0:   # one pass, each chunk in a segment sized from the last runs
+            seg = segments_for(self.run_start, self.gbounds, self.run_ranges.shape[0])
+            done = fill_runs_in_segments(n, self.nbr_start, self.nbr, self.gbounds,
+                                         self.run_bits, words, seg, self.run_start,
+                                         self.run_ranges, self.has_ghosts, reach)
+        if not done:                 # count, then fill (first build, or a segment overflowed)
+            count_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
+                       self.run_start, self.has_ghosts)
+            self.run_start[0] = 0
+            np.cumsum(self.run_start, out=self.run_start)
+            total = int(self.run_start[ng])
+            if total > self.run_ranges.shape[0] or self.run_ranges.shape[0] - total < 0.01 * total:
+                self.run_ranges = None
+                self.run_ranges = np.zeros((int(1.02 * total) + 64, 2), np.int32)
+            fill_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
+                      self.run_start, self.run_ranges, reach)
         self.goffsets[0] = 0
         self.goffsets[1:] = np.cumsum(reach - self.gbounds[:-1] * GROUP)
         need = 3 * int(self.goffsets[-1])
