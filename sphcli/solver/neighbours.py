@@ -108,17 +108,26 @@ def fill_neighbours_in_segments(X, Y, n, x_lo, y_lo, cell, ncx, ncy, cell_start,
     for c in range(chunks):
         if seg_end[c] > seg_start[c + 1]:
             return False
+    nbr_start[n] = close_segment_gaps(nbr, nbr_start, bounds, seg_start, seg_end)
+    return True
+
+
+@nb.njit(cache=True, inline="always")
+def close_segment_gaps(data, starts, bounds, seg_start, seg_end):
+    """Close up chunk segments into one CSR: chunk c's entries data[seg_start[c]:seg_end[c]]
+    move down to follow chunk c - 1's, and the starts of its items [bounds[c], bounds[c + 1])
+    with them (the one-pass builds of the Verlet list and of rhs_runs' runs). Returns the
+    end of the last entry."""
     end = seg_end[0]
-    for c in range(1, chunks):                 # close the gaps, moving entries down
+    for c in range(1, bounds.size - 1):
         shift = seg_start[c] - end
         if shift > 0:
             for k in range(seg_start[c], seg_end[c]):
-                nbr[k - shift] = nbr[k]
+                data[k - shift] = data[k]
             for i in range(bounds[c], bounds[c + 1]):
-                nbr_start[i] -= shift
+                starts[i] -= shift
         end += seg_end[c] - seg_start[c]
-    nbr_start[n] = end
-    return True
+    return end
 
 
 def segments_for(nbr_start: np.ndarray, bounds: np.ndarray, capacity: int) -> np.ndarray:

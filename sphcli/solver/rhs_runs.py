@@ -25,6 +25,7 @@ import numba as nb
 import numpy as np
 
 from .constants import VISC_MORRIS
+from .neighbours import close_segment_gaps
 from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y
 from .rhs_vectorised import wc2_grad_factor
 
@@ -159,17 +160,9 @@ def fill_runs_in_segments(n, nbr_start, nbr, gbounds, bits, words, seg_start, ru
     for c in range(chunks):
         if seg_end[c] > seg_start[c + 1]:
             return False
-    end = seg_end[0]
-    for c in range(1, chunks):                 # close the gaps, moving runs down
-        shift = seg_start[c] - end
-        if shift > 0:
-            for k in range(seg_start[c], seg_end[c]):
-                runs[k - shift, 0] = runs[k, 0]
-                runs[k - shift, 1] = runs[k, 1]
-            for g in range(gbounds[c], gbounds[c + 1]):
-                run_start[g] -= shift
-        end += seg_end[c] - seg_start[c]
-    run_start[gbounds[chunks]] = end
+    whole_runs = runs.view(np.int64).reshape(runs.shape[0])   # a run (ja, jb) as one entry
+    run_start[gbounds[chunks]] = close_segment_gaps(whole_runs, run_start, gbounds, seg_start,
+                                                    seg_end)
     return True
 
 
