@@ -9,7 +9,7 @@ import pytest
 from sphcli.case import CaseError, load_case
 from sphcli.solver.rhs_runs import GROUP
 from sphcli.solver.simulation import Simulation
-from tests.test_pair_loops import force_chunks
+from test_pair_loops import force_chunks  # tests/ is on the path (pytest prepend import mode)
 
 # H/dx 25: 1 250 fluid particles, so that the last group holds 2 (1 250 = 4 x 312 + 2)
 BASE = ["discretization.H_dx=25", "physics.Re=100"]
