@@ -198,8 +198,10 @@ def test_slurm_sweep_end_to_end_ctrl_c_cancels_every_job_and_the_rerun_resumes(t
     both have checkpointed part way -> exit 130, both interrupted, every job cancelled; the same
     command again -> exit 0, both resumed from their checkpoints on new jobs."""
     pytest.importorskip("dask_jobqueue")
+    # 20 periods: the WC2 run must still be going when the RGK job has checkpointed (at 5 periods
+    # the runs loop, eighth sitting, finished it first in CI: 2.5 s for 5 periods here)
     path = write(tmp_path / "s.yaml", SLOW.format(smoke=CASES / "smoke.yaml",
-                                                  kernels="[wendland_c2, renormalized_gaussian]", periods=5))
+                                                  kernels="[wendland_c2, renormalized_gaussian]", periods=20))
     out = tmp_path / "out"
     runs = load_sweep(path, out=out).runs
     p = subprocess.Popen(_sweep_cmd(path, out), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
