@@ -495,27 +495,32 @@ def _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho):
         drho[i] = RHOa[i] * s0
 
 
-_folded = {"full": False, "continuity": False}   # compiled with the tails folded yet
+def _every_compile_tail_folded(dispatcher):
+    """Every compilation of `dispatcher` (a new signature, or a load from numba's cache) runs
+    inside `tail_folded`: the option is per process and the code is per signature, so that
+    toggling it around the first call alone let a second signature compile without it (in one
+    process, and into numba's cache for the next: a resumed run then summed in another order
+    than the run it continued, and differed in the last bits)."""
+    compile_ = dispatcher.compile
+
+    def compile(sig):
+        with tail_folded():
+            return compile_(sig)
+
+    dispatcher.compile = compile
+    return dispatcher
 
 
-def _first_call_folded(which, fn, *args):
-    """fn(*args), the first call (which compiles it, or loads it from numba's cache) with the
-    loop tails folded (`tail_folded`)."""
-    if _folded[which]:
-        return fn(*args)
-    with tail_folded():
-        out = fn(*args)
-    _folded[which] = True
-    return out
+_every_compile_tail_folded(_accumulate_runs)
+_every_compile_tail_folded(_accumulate_runs_continuity)
 
 
 def runs_rhs(F, n, nbr_start, nbr, pc, drho, du, dv, gbounds, goffsets, run_start, runs,
              has_ghosts, bufc, power_chunk):
     """Fill drho, du, dv for the n fluid particles; return (directed interactions within 2h,
-    P_nu, P_wall, P_diff = 0), as rhs.symmetric_rhs. The pair loop is compiled (or loaded from
-    numba's cache) at the first call, with its loop tails folded (`tail_folded`)."""
-    pairs = _first_call_folded("full", _accumulate_runs, F, n, nbr_start, nbr, pc, gbounds,
-                               goffsets, run_start, runs, has_ghosts, bufc, power_chunk)
+    P_nu, P_wall, P_diff = 0), as rhs.symmetric_rhs."""
+    pairs = _accumulate_runs(F, n, nbr_start, nbr, pc, gbounds, goffsets, run_start, runs,
+                             has_ghosts, bufc, power_chunk)
     _finish_runs(F, n, pc, gbounds, goffsets, bufc, drho, du, dv)
     return pairs, float(power_chunk[:, 0].sum()), float(power_chunk[:, 1].sum()), 0.0
 
@@ -524,7 +529,7 @@ def runs_continuity(F, n, nbr_start, nbr, pc, drho, gbounds, goffsets, run_start
                     has_ghosts, bufc):
     """Fill drho alone (the kick-drift-kick midpoint, method.md §5.3) over the runs; return
     P_diff = 0 (no density diffusion here), as continuity.symmetric_continuity."""
-    _first_call_folded("continuity", _accumulate_runs_continuity, F, n, nbr_start, nbr, pc,
-                       gbounds, goffsets, run_start, runs, has_ghosts, bufc)
+    _accumulate_runs_continuity(F, n, nbr_start, nbr, pc, gbounds, goffsets, run_start, runs,
+                                has_ghosts, bufc)
     _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho)
     return 0.0
