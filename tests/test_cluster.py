@@ -183,7 +183,7 @@ base: {smoke}
 overrides: {{discretization.H_dx: 24, time.periods: {periods}, output.checkpoint_every_steps: 13,
              output.snapshot_every: 0.25}}
 axes:
-  discretization.kernel: {kernels}
+  {axis}: {values}
 """
 
 
@@ -198,10 +198,11 @@ def test_slurm_sweep_end_to_end_ctrl_c_cancels_every_job_and_the_rerun_resumes(t
     both have checkpointed part way -> exit 130, both interrupted, every job cancelled; the same
     command again -> exit 0, both resumed from their checkpoints on new jobs."""
     pytest.importorskip("dask_jobqueue")
-    # 20 periods: the WC2 run must still be going when the RGK job has checkpointed (at 5 periods
-    # the runs loop, eighth sitting, finished it first in CI: 2.5 s for 5 periods here)
-    path = write(tmp_path / "s.yaml", SLOW.format(smoke=CASES / "smoke.yaml",
-                                                  kernels="[wendland_c2, renormalized_gaussian]", periods=20))
+    # two runs that take the same pair loop (two Reynolds numbers): with a WC2 and an RGK run, the
+    # WC2 one (the runs loop, eighth sitting) could finish before the RGK job had compiled the
+    # symmetric loop on a cold numba cache and checkpointed (CI)
+    path = write(tmp_path / "s.yaml", SLOW.format(smoke=CASES / "smoke.yaml", axis="physics.Re",
+                                                  values="[500, 1000]", periods=5))
     out = tmp_path / "out"
     runs = load_sweep(path, out=out).runs
     p = subprocess.Popen(_sweep_cmd(path, out), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -281,7 +282,7 @@ def test_a_preempted_job_its_run_resumes_from_the_checkpoint_on_a_new_job_bit_fo
     from sphcli.rundir.runfile import open_run
     from sphcli.solver.driver import run_case
 
-    path = write(tmp_path / "s.yaml", SLOW.format(smoke=CASES / "smoke.yaml", kernels="[wendland_c2]", periods=3))
+    path = write(tmp_path / "s.yaml", SLOW.format(smoke=CASES / "smoke.yaml", axis="discretization.kernel", values="[wendland_c2]", periods=3))
     sw = load_sweep(path, out=tmp_path / "out")
     (spec,) = sw.runs
     ref = tmp_path / "ref"

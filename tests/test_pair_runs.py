@@ -1,5 +1,5 @@
 """The pair loop over runs of consecutive indices (sphcli.solver.rhs_runs; `solver.pair_scheme:
-runs`, taken by "auto" for Wendland C2 without density diffusion): each group's runs are exactly
+runs`, and "auto" for Wendland C2 without density diffusion): each group's runs are exactly
 the union of its particles' listed fluid partners, and the loop gives the symmetric loop's sums
 to round-off, on a moved and on a disordered state, either viscous term, in one chunk and in
 three, with a last group of fewer than four particles."""
@@ -124,8 +124,8 @@ def test_runs_trajectory_follows_the_symmetric_one(integrator):
     (("discretization.density_diffusion={form: antuono, delta: 0.1}",), False),
 ])
 def test_auto_takes_the_runs_loop_where_it_applies(over, runs):
-    case = make_case(*over)
-    assert case.solver.pair_scheme == "auto"
+    assert make_case(*over).pair_loop == "symmetric"          # the default
+    case = make_case("solver.pair_scheme=auto", *over)
     assert case.pair_loop == ("runs" if runs else "symmetric")
     assert Simulation(case).runs == runs
 
