@@ -100,8 +100,8 @@ def main():
     ap.add_argument("--scheme", nargs="+", default=["default"],
                     choices=["default", "auto", "symmetric", "runs", "gather"],
                     help="pair loop(s) (solver.pair_scheme): default (the case's, as a user "
-                         "gets it: auto, i.e. runs, since the eighth sitting), auto, symmetric, "
-                         "runs, or gather (the straightforward one); several are timed in turns")
+                         "gets it: symmetric), auto, symmetric, runs, or gather (the "
+                         "straightforward one); several are timed in turns")
     ap.add_argument("--skin", type=float, default=0.2,
                     help="Verlet skin / h; 0 rebuilds the list at every stage")
     ap.add_argument("--integrator", type=integrator_spec, nargs="+", default=[("rk4", None)],
