@@ -246,13 +246,20 @@ def _accumulate_pairs_once(F, n, nbr_start, nbr, pc, GR, bounds, offsets, buf, p
 
 
 @nb.njit(cache=True, inline="always")
+def slice_row(lo, o, o_end, i):
+    """Row of a buffer slice [o, o_end) that keeps particle i's partial sums when the slice's
+    first row is particle lo's, or -1 if the slice does not cover i."""
+    k = o + i - lo
+    if i >= lo and k < o_end:
+        return k
+    return -1
+
+
+@nb.njit(cache=True, inline="always")
 def chunk_row(bounds, offsets, c, i):
     """Row of buf where chunk c keeps particle i's partial sums, or -1 if its pairs do not
     reach i (chunk c's slice covers the particles from bounds[c] on)."""
-    k = offsets[c] + i - bounds[c]
-    if i >= bounds[c] and k < offsets[c + 1]:
-        return k
-    return -1
+    return slice_row(bounds[c], offsets[c], offsets[c + 1], i)
 
 
 @nb.njit(cache=True, parallel=True)

@@ -26,7 +26,7 @@ import numpy as np
 
 from .constants import VISC_MORRIS
 from .neighbours import close_segment_gaps
-from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y
+from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y, slice_row
 from .rhs_vectorised import wc2_grad_factor
 
 GROUP = 4
@@ -375,9 +375,8 @@ def _finish_runs(F, n, pc, gbounds, goffsets, bufc, drho, du, dv):
     for i in nb.prange(n):
         s0 = s1 = s2 = 0.0
         for c in range(nchunk):
-            lo = gbounds[c] * GROUP
-            k = goffsets[c] + i - lo
-            if i >= lo and k < goffsets[c + 1]:
+            k = slice_row(gbounds[c] * GROUP, goffsets[c], goffsets[c + 1], i)
+            if k >= 0:
                 s0 += bufc[0, k]
                 s1 += bufc[1, k]
                 s2 += bufc[2, k]
@@ -488,9 +487,8 @@ def _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho):
     for i in nb.prange(n):
         s0 = 0.0
         for c in range(nchunk):
-            lo = gbounds[c] * GROUP
-            k = goffsets[c] + i - lo
-            if i >= lo and k < goffsets[c + 1]:
+            k = slice_row(gbounds[c] * GROUP, goffsets[c], goffsets[c + 1], i)
+            if k >= 0:
                 s0 += bufc[0, k]
         drho[i] = RHOa[i] * s0
 
