@@ -37,9 +37,6 @@ def scheme_warnings(case) -> list[str]:
         out.append(f"time.cfl {t.cfl:g} with the {t.integrator} integrator is beyond the largest "
                    f"step stable everywhere in the README's stability map "
                    f"({STABLE_CFL[t.integrator]:g}); the run may blow up")
-    if case.pair_loop == "runs":
-        out.append("solver.pair_scheme runs: a run resumed in a new process matches the "
-                   "uninterrupted run to round-off, not bit for bit (docs/method.md §5.5)")
     if d.viscous_eta2 < SMALLEST_TESTED_ETA2:
         out.append(f"viscous_eta2 {d.viscous_eta2:g} is below the smallest tested "
                    f"{SMALLEST_TESTED_ETA2:g}: close pairs may make the viscous term stiff")

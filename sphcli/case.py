@@ -147,12 +147,11 @@ class SolverSettings(_Model):
     # 1 thread; the list grows as (2 + skin)^2, ~12 bytes per particle from 0.1 to 0.2)
     neighbour_skin: float = _finite(0.2, ge=0, le=1)
     threads: int = Field(0, ge=0, le=4096)
-    # "symmetric" (default): each pair once; "runs": the same sums over runs of consecutive
-    # indices (1.4x faster; Wendland C2 without density diffusion; a run resumed in a new process
-    # agrees with the uninterrupted one to round-off, not bit for bit: docs/method.md §5.5);
-    # "auto": runs where it applies, symmetric otherwise; "gather": each particle over all its
-    # neighbours (the straightforward reference)
-    pair_scheme: Literal["auto", "symmetric", "runs", "gather"] = "symmetric"
+    # "auto" (default): runs where it applies, symmetric otherwise; "symmetric": each pair once;
+    # "runs": the same sums over runs of consecutive indices (1.4x faster; Wendland C2 without
+    # density diffusion: docs/method.md §5.5); "gather": each particle over all its neighbours
+    # (the straightforward reference)
+    pair_scheme: Literal["auto", "symmetric", "runs", "gather"] = "auto"
 
 
 class Case(_Model):

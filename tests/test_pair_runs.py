@@ -124,8 +124,8 @@ def test_runs_trajectory_follows_the_symmetric_one(integrator):
     (("discretization.density_diffusion={form: antuono, delta: 0.1}",), False),
 ])
 def test_auto_takes_the_runs_loop_where_it_applies(over, runs):
-    assert make_case(*over).pair_loop == "symmetric"          # the default
-    case = make_case("solver.pair_scheme=auto", *over)
+    case = make_case(*over)
+    assert case.solver.pair_scheme == "auto"                  # the default
     assert case.pair_loop == ("runs" if runs else "symmetric")
     assert Simulation(case).runs == runs
 
@@ -135,3 +135,39 @@ def test_runs_scheme_refuses_a_kernel_it_is_not_written_for():
         make_case("solver.pair_scheme=runs", "discretization.kernel=renormalized_gaussian")
     msg = str(err.value)
     assert "\n" not in msg and "solver.pair_scheme" in msg and "wendland_c2" in msg
+
+
+_SAME_IN_EVERY_PROCESS = """
+import sys, numpy as np, numba
+from sphcli.case import load_case
+from sphcli.solver import rhs_runs
+from sphcli.solver.simulation import Simulation
+case = load_case("cases/standing_wave.yaml", ["discretization.H_dx=24", "physics.Re=100",
+                 "time.integrator=kdk", "solver.pair_scheme=runs"])
+sim = Simulation(case)
+for _ in range(30):
+    sim.advance(sim.stable_dt())
+np.save(sys.argv[1], sim.F[:, :sim.n])
+print(sum(sum(d.stats.cache_misses.values())
+          for d in (rhs_runs._accumulate_runs, rhs_runs._accumulate_runs_continuity)))
+"""
+
+
+def test_a_process_that_compiles_the_runs_loops_sums_as_one_that_loads_them(tmp_path):
+    """With an empty numba cache, the first process's runs loops are compiled by a child into
+    the cache and loaded (sphcli.solver.cached_compile), so it gives the same bits as a later
+    process that loads them: a run resumed in a new process continues bit for bit. (Compiled
+    in the process itself, the two differed by 4e-16 m in x after these 30 steps.)"""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"), NUMBA_NUM_THREADS="2")
+    states = []
+    for k in range(2):
+        out = tmp_path / f"state{k}.npy"
+        res = subprocess.run([sys.executable, "-c", _SAME_IN_EVERY_PROCESS, str(out)], env=env,
+                             capture_output=True, text=True, timeout=600)
+        assert res.returncode == 0, res.stderr
+        assert res.stdout.split()[-1] == "0", "the runs loops were compiled in the process"
+        states.append(np.load(out))
+    assert np.array_equal(states[0], states[1])

@@ -158,8 +158,6 @@ def test_a_sub_section_key_sets_one_value():
     (["discretization.viscous_eta2=1e-6"], "viscous_eta2 1e-06 is below"),
     (["time.integrator=kdk"], "time.cfl 1.5 with the kdk integrator is beyond"),
     (["time.cfl=2.2"], "time.cfl 2.2 with the rk4 integrator is beyond"),
-    (["solver.pair_scheme=runs"], "pair_scheme runs: a run resumed in a new process"),
-    (["solver.pair_scheme=auto"], "pair_scheme runs: a run resumed in a new process"),
 ])
 def test_untested_scheme_settings_warn_in_one_line_before_the_run(tmp_path, sets, expect):
     args = ["run", "cases/smoke.yaml", "--out", str(tmp_path / "r"), "--quiet",

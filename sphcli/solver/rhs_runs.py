@@ -24,6 +24,7 @@ import llvmlite.binding as llvm
 import numba as nb
 import numpy as np
 
+from .cached_compile import compile_in_child
 from .constants import VISC_MORRIS
 from .neighbours import close_segment_gaps
 from .rhs import P, RHO, SUPPORT_Q2, U, V, VOL, X, Y, slice_row
@@ -493,24 +494,11 @@ def _finish_runs_continuity(F, n, gbounds, goffsets, bufc, drho):
         drho[i] = RHOa[i] * s0
 
 
-def _every_compile_tail_folded(dispatcher):
-    """Every compilation of `dispatcher` (a new signature, or a load from numba's cache) runs
-    inside `tail_folded`: the option is per process and the code is per signature, so that
-    toggling it around the first call alone let a second signature compile without it (in one
-    process, and into numba's cache for the next: a resumed run then summed in another order
-    than the run it continued, and differed in the last bits)."""
-    compile_ = dispatcher.compile
-
-    def compile(sig):
-        with tail_folded():
-            return compile_(sig)
-
-    dispatcher.compile = compile
-    return dispatcher
-
-
-_every_compile_tail_folded(_accumulate_runs)
-_every_compile_tail_folded(_accumulate_runs_continuity)
+# Compiled inside `tail_folded` (every signature: the option is per process), and by a child
+# process into numba's cache, so that every process runs the same (cached) copy: the copy a
+# process compiles itself sums in another order (sphcli.solver.cached_compile).
+compile_in_child(_accumulate_runs, tail_folded)
+compile_in_child(_accumulate_runs_continuity, tail_folded)
 
 
 def runs_rhs(F, n, nbr_start, nbr, pc, drho, du, dv, gbounds, goffsets, run_start, runs,
