@@ -41,6 +41,15 @@ def _caches(dispatcher) -> bool:
     return cache is not None and not isinstance(cache, NullCache)
 
 
+def _missing(dispatcher, sig) -> bool:
+    """Whether numba keeps a cache for `dispatcher` that lacks `sig`; False where numba's
+    internals are not as expected (this process then compiles, as without this module)."""
+    try:
+        return _caches(dispatcher) and not _cached(dispatcher, sig)
+    except (AttributeError, TypeError, ImportError):
+        return False
+
+
 def _compile_in_child(module: str, name: str, sig) -> bool:
     """Compile module.name for sig in a child process; True if it ran to the end."""
     package = sys.modules[module.partition(".")[0]]
@@ -62,8 +71,8 @@ def compile_in_child(dispatcher, around=nullcontext):
     def compile(sig):
         args, _ = sigutils.normalize_signature(sig)
         with around():
-            if (os.environ.get(_CHILD) is None and _caches(dispatcher) and args not in tried
-                    and tuple(args) not in dispatcher.overloads and not _cached(dispatcher, sig)):
+            if (os.environ.get(_CHILD) is None and args not in tried
+                    and tuple(args) not in dispatcher.overloads and _missing(dispatcher, sig)):
                 tried.add(args)                # once per process (a cache it cannot write)
                 _compile_in_child(module, name, sig)
             return compile_(sig)
