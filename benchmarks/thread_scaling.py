@@ -20,6 +20,18 @@ from sphcli.case import load_case
 from sphcli.solver.simulation import Simulation
 
 
+def warm_up(sim: Simulation, threads: int) -> None:
+    """Steps until the neighbour list has been rebuilt once after its first build, so that every
+    compiled function (the one-pass rebuild included) is loaded before the timing."""
+    numba.set_num_threads(threads)
+    first = sim.rebuilds
+    for _ in range(1000):
+        sim.advance(sim.stable_dt())
+        if sim.rebuilds > first:
+            break
+    sim.advance(sim.stable_dt())
+
+
 def seconds_per_step(sim: Simulation, threads: int, steps: int) -> float:
     numba.set_num_threads(threads)
     t0 = time.perf_counter()
@@ -46,7 +58,7 @@ def main():
         for threads in (1, a.threads):     # each its own chunks (one per thread)
             numba.set_num_threads(threads)
             sims[threads] = Simulation(case)
-            seconds_per_step(sims[threads], threads, 3)       # warm-up (and JIT)
+            warm_up(sims[threads], threads)
         steps = max(3, int(1e5 / sims[1].n))
         times = {1: [], a.threads: []}
         for _ in range(a.rounds):
