@@ -130,6 +130,15 @@ def close_segment_gaps(data, starts, bounds, seg_start, seg_end):
     return end
 
 
+def new_capacity(total: int, capacity: int) -> int:
+    """Entries to allocate for a CSR array of `total` entries now holding `capacity`: 0 if it
+    fits with at least 1 % to spare (the one-pass rebuilds write into that spare), otherwise
+    2 % over the total."""
+    if total > capacity or capacity - total < 0.01 * total:
+        return int(1.02 * total) + 64
+    return 0
+
+
 def segments_for(nbr_start: np.ndarray, bounds: np.ndarray, capacity: int) -> np.ndarray:
     """Segment starts for `fill_neighbours_in_segments`: each chunk gets its size in the last
     list (nbr_start) plus an equal share of the spare capacity."""

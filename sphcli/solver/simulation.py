@@ -22,7 +22,8 @@ from .integrator import (closing_kick, kdk_open, kdk_second_half, rk4_final, rk4
                          save_base)
 from .lattice import initial_state
 from .neighbours import (balanced_bounds, bin_particles, chunk_reach, count_neighbours,
-                         fill_neighbours, fill_neighbours_in_segments, segments_for)
+                         fill_neighbours, fill_neighbours_in_segments, new_capacity,
+                         segments_for)
 from .rhs import FIELDS, M, RHO, U, V, X, Y, gather_rhs, pair_constants, symmetric_rhs
 from .rhs_runs import (GROUP, count_runs, fill_runs, fill_runs_in_segments, runs_continuity,
                        runs_rhs)
@@ -50,10 +51,10 @@ class Simulation:
         self.pc = pair_constants(self.c)      # the pair loops' scalars, one typed argument
         self.cfl = float(case.time.cfl)
         self.kdk = case.time.integrator == "kdk"
-        # "symmetric": each pair once, applied to both particles (fast path, default);
-        # "gather": each particle sums over all its neighbours (the straightforward reference)
-        # "runs": the symmetric sums over runs of consecutive indices (rhs_runs; the half list
-        # and the symmetric chunks stay, for the other passes)
+        # case.pair_loop ("auto" resolved): "symmetric": each pair once, applied to both
+        # particles; "runs": the symmetric sums over runs of consecutive indices (rhs_runs; the
+        # half list and the symmetric chunks stay, for the other passes); "gather": each particle
+        # sums over all its neighbours (the straightforward reference)
         self.runs = case.pair_loop == "runs"
         self.symmetric = case.pair_loop in ("symmetric", "runs")
         init = initial_state(case, self.c)
@@ -152,9 +153,10 @@ class Simulation:
             done = fill_neighbours_in_segments(*grid, bounds, seg, self.nbr_start, self.nbr)
         if not done:                 # count, then fill (first build, or a segment overflowed)
             total = count_neighbours(*grid, self.nbr_start)
-            if total > self.nbr.size or self.nbr.size - total < 0.01 * total:
+            size = new_capacity(total, self.nbr.size)
+            if size:
                 self.nbr = None                   # free the old list before the new one
-                self.nbr = np.zeros(int(1.02 * total) + 64, np.int32)
+                self.nbr = np.zeros(size, np.int32)
             fill_neighbours(*grid, self.nbr_start, self.nbr)
         if self.symmetric:
             self._partition()
@@ -203,9 +205,10 @@ class Simulation:
             self.run_start[0] = 0
             np.cumsum(self.run_start, out=self.run_start)
             total = int(self.run_start[ng])
-            if total > self.run_ranges.shape[0] or self.run_ranges.shape[0] - total < 0.01 * total:
+            size = new_capacity(total, self.run_ranges.shape[0])
+            if size:
                 self.run_ranges = None
-                self.run_ranges = np.zeros((int(1.02 * total) + 64, 2), np.int32)
+                self.run_ranges = np.zeros((size, 2), np.int32)
             fill_runs(n, self.nbr_start, self.nbr, self.gbounds, self.run_bits, words,
                       self.run_start, self.run_ranges, reach)
         self.goffsets[0] = 0
