@@ -410,3 +410,14 @@ def test_an_unreadable_last_snapshot_is_named_with_the_one_used_instead(tmp_path
     assert "the last readable snapshot, t = 0.5 T, is used instead" in lines[0]
     res = invoke("analyze", "rdf", d, "--no-plot", "--json", "--at", "0")
     assert res.exit_code == 0 and "000002.h5" in res.stderr and "instead" not in res.stderr
+
+
+def test_cli_pairs_on_a_real_run_tabulates_every_snapshot_and_draws_one_figure(tiny_run):
+    res = invoke("analyze", "pairs", tiny_run, "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert [s["periods"] for s in out["snapshots"]] == pytest.approx([0.0, 0.5, 1.0])
+    first = out["snapshots"][0]
+    assert first["n_close"] == 0 and first["bottom"] == pytest.approx(0.5, abs=1e-6)
+    assert len(out["figures"]) == 1 and out["figures"][0].endswith("close_pairs.png")
+    assert_one_line_error(invoke("analyze", "pairs", tiny_run, "--within", "0"), "--within 0")

@@ -58,8 +58,8 @@ def test_help_text_keeps_its_square_brackets():
     assert "pip install 'sphwave[hpc]'" in res.stdout
 
 
-COMMAND_WORDS = {"run", "info", "analyze", "energy", "vorticity", "rdf", "dissipation", "kernels",
-                 "export", "sweep", "report"}
+COMMAND_WORDS = {"run", "info", "analyze", "energy", "vorticity", "rdf", "dissipation", "pairs",
+                 "kernels", "export", "sweep", "report"}
 
 
 def _command(path: str):

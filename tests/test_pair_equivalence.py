@@ -178,6 +178,31 @@ def test_runs_are_exactly_the_union_of_each_groups_listed_fluid_partners(jitter,
     assert loop.has_ghosts.any() and not loop.has_ghosts.all()
 
 
+@pytest.mark.parametrize("kernel", ["wendland_c2", "renormalized_gaussian", "cubic_spline"])
+def test_renormalisation_sums_over_the_runs_equal_the_references(kernel):
+    """The density gradients' and correction matrices' sums (sphcli.solver.pairs.runs_sums,
+    one pass per kernel form) against the gather over the full list, on a jittered tank with
+    a disturbed density, in three chunks. Measured: within 1.4e-14 of each column's largest
+    value."""
+    from sphcli.solver.pair_sums import RENORMALISATION
+
+    sets = {"discretization.kernel": kernel, "discretization.H_dx": 16}
+    fast = Simulation(case(sets))
+    fast.loop.set_chunks(fast, 3)
+    ref = Simulation(case(sets, "solver.pair_loop=reference"))
+    sums = []
+    for sim in (fast, ref):
+        sim.RHO[:sim.n] *= 1.0 + 1e-3 * np.random.default_rng(2).standard_normal(sim.n)
+        sim = moved(sim, 0.3)
+        S = np.zeros((RENORMALISATION, sim.n))
+        sim.loop.pair_sums(sim, RENORMALISATION, S)
+        sums.append(S)
+    for col in range(RENORMALISATION):
+        scale = np.abs(sums[1][col]).max()
+        assert scale > 1e-3, (col, scale)                  # a column the disorder fills
+        np.testing.assert_allclose(sums[0][col], sums[1][col], rtol=0, atol=1e-12 * scale)
+
+
 @pytest.mark.parametrize("option", ["default", "rgk_dxh0.222_antuono"])
 def test_continuity_pass_gives_the_full_passs_density_rate(option):
     """The kick-drift-kick midpoint's pass (drho alone) against the full pass, same state, on a

@@ -324,3 +324,37 @@ def plot_spectra(names, path, crossover: float | None = None, k_max: float = 3.0
     ax.set_title("Fourier transforms of the kernels")
     ax.legend(framealpha=0.9)
     return _save(fig, path)
+
+
+def plot_close_pairs(rows, case, path) -> Path:
+    """Where particles pair up over time (method.md §8.3): the close pairs' midpoints in the
+    tank, coloured by t/T, and each wall's nearest particle with the count of close pairs."""
+    plt = _plt()
+    H, L = case.physics.H, case.L
+    fig, (ax, at) = plt.subplots(1, 2, figsize=(12.0, 4.2), gridspec_kw={"width_ratios": [1.6, 1]})
+    ax.plot([0, 0, L / H, L / H], [0, -1, -1, 0], color="k", lw=1.0)
+    tmax = max(r["periods"] for r in rows) or 1.0
+    xm = np.concatenate([r["xm"] for r in rows]) / H
+    ym = np.concatenate([r["ym"] for r in rows]) / H
+    tm = np.concatenate([np.full(r["xm"].size, r["periods"]) for r in rows])
+    if xm.size:
+        sc = ax.scatter(xm, ym, c=tm, s=6, cmap="viridis", vmin=0.0, vmax=tmax)
+        fig.colorbar(sc, ax=ax, label="t / T", shrink=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x / H")
+    ax.set_ylabel("y / H")
+    ax.set_title(f"Pairs closer than {rows[0]['within']:g} dx, {run_label(case)}", fontsize=9)
+    t = [r["periods"] for r in rows]
+    for key, style in (("bottom", "-"), ("left", "--"), ("right", ":")):
+        at.plot(t, [r[key] for r in rows], ls=style, color="C0", label=f"nearest to {key} wall")
+    at.axhline(0.0, color="k", lw=0.6)
+    at.set_xlabel(TIME_LABEL)
+    at.set_ylabel("distance / dx (lattice: 0.5)")
+    an = at.twinx()
+    an.plot(t, [r["n_close"] for r in rows], color="C3", lw=1.2, label="close pairs")
+    an.set_ylabel("close pairs", color="C3")
+    an.grid(False)
+    lines = at.get_legend_handles_labels()[0] + an.get_legend_handles_labels()[0]
+    at.legend(lines, [h.get_label() for h in lines], loc="upper center", ncol=2,
+              bbox_to_anchor=(0.5, -0.16), framealpha=0.9)     # below the axes, off the curves
+    return _save(fig, path)

@@ -361,17 +361,19 @@ def rdf(
 
 
 def register(app: typer.Typer) -> None:
-    """Add `analyze energy|vorticity|rdf` to the sphwave app."""
+    """Add `analyze energy|vorticity|rdf|dissipation|pairs` to the sphwave app."""
     from .parsing import SphwaveGroup, examples_epilog
 
     analyze = typer.Typer(no_args_is_help=True, add_completion=False, cls=SphwaveGroup,
                           epilog=examples_epilog("analyze"),
                           help="Analyse run files: energy decay and budget, vorticity, rdf, "
-                               "dissipation map.")
+                               "dissipation map, close pairs.")
     analyze.command("energy")(energy)
     analyze.command("vorticity")(vorticity)
     analyze.command("rdf")(rdf)
     from .analyze_dissipation import dissipation
+    from .analyze_pairs import pairs
 
     analyze.command("dissipation")(dissipation)
+    analyze.command("pairs")(pairs)
     app.add_typer(analyze, name="analyze")

@@ -53,6 +53,8 @@ EXAMPLES = {   # each at most EXAMPLE_WIDTH characters: the page fits 80 columns
                           "sphwave analyze vorticity runs/smoke --at 0.1 --at 0.3 --vmax 0.1"],
     "analyze dissipation": ["sphwave analyze dissipation runs/smoke --at 0.2",
                             "sphwave analyze dissipation runs/a runs/b --at 1 --window 0.5"],
+    "analyze pairs": ["sphwave analyze pairs runs/smoke",
+                      "sphwave analyze pairs runs/smoke --at 0.1,0.3 --within 0.6 --json"],
     "analyze rdf": ["sphwave analyze rdf runs/smoke",
                     "sphwave analyze rdf runs/smoke --at all --all --no-plot"],
     "kernels": ["sphwave kernels",

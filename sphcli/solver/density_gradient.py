@@ -37,11 +37,10 @@ def _store(i, bxx, bxy, byy, sx, sy, GR, KC, inverse):
     if GR.shape[1] > 0:
         GR[0, i], GR[1, i] = _solve(bxx, bxy, byy, sx, sy)
     if KC.shape[1] > 0:
-        w = _blend(bxx * byy - bxy * bxy)
         if inverse:
             KC[0, i], KC[1, i], KC[2, i] = correction_matrix(bxx, bxy, byy)
         else:
-            KC[0, i], KC[1, i], KC[2, i] = w * bxx + (1.0 - w), w * bxy, w * byy + (1.0 - w)
+            KC[0, i], KC[1, i], KC[2, i] = blended_moments(bxx, bxy, byy)
 
 
 # The correction matrix is blended towards the identity as det B falls from DET_FULL to DET_NONE:
@@ -61,6 +60,14 @@ def correction_matrix(bxx, bxy, byy):
         return 1.0, 0.0, 1.0
     w = _blend(det)
     return w * byy / det + (1.0 - w), -w * bxy / det, w * bxx / det + (1.0 - w)
+
+
+@nb.njit(cache=True, inline="always")
+def blended_moments(bxx, bxy, byy):
+    """The moment matrix of CCSPH (docs/method.md §5.7) as (xx, xy, yy): w B + (1 - w) I, with
+    the weight w of `correction_matrix`."""
+    w = _blend(bxx * byy - bxy * bxy)
+    return w * bxx + (1.0 - w), w * bxy, w * byy + (1.0 - w)
 
 
 @nb.njit(cache=True, inline="always")

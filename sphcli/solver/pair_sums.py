@@ -21,6 +21,14 @@ RENORMALISATION, SHIFT = 5, 13    # the number of columns of each use
 
 
 @nb.njit(cache=True, inline="always")
+def renormalisation_terms(f, rx, ry, drho):
+    """Columns 0-4 of one pair per V_j, seen from i or from j alike: r_ji (x) grad_i W_ij (xx,
+    xy, yy) and (rho_j - rho_i) grad_i W_ij, with grad_i W_ij = f r_ij, drho = rho_j - rho_i."""
+    fdr = drho * f
+    return -f * rx * rx, -f * rx * ry, -f * ry * ry, fdr * rx, fdr * ry
+
+
+@nb.njit(cache=True, inline="always")
 def _terms(Xa, Ya, Ua, Va, RHOa, i, j, kid, r2_support, inv_h, sigma_h4, w_dx, R, npow, shift):
     """(inside 2h, the pair's terms per V_j seen from i), the shifting's columns only with
     `shift` (else zeros)."""
@@ -30,8 +38,7 @@ def _terms(Xa, Ya, Ua, Va, RHOa, i, j, kid, r2_support, inv_h, sigma_h4, w_dx, R
     if r2 >= r2_support:
         return False, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     f = kernel_gradient(kid, r2, inv_h, sigma_h4)
-    fdr = (RHOa[j] - RHOa[i]) * f
-    t0, t1, t2, t3, t4 = -f * rx * rx, -f * rx * ry, -f * ry * ry, fdr * rx, fdr * ry
+    t0, t1, t2, t3, t4 = renormalisation_terms(f, rx, ry, RHOa[j] - RHOa[i])
     if not shift:
         return True, (t0, t1, t2, t3, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     gx = f * rx

@@ -17,7 +17,8 @@ from ..density_gradient import density_gradients
 from ..neighbours import balanced_bounds, chunk_reach, new_capacity, segments_for
 from ..pair_sums import RENORMALISATION, SHIFT, gather_sums, symmetric_sums
 from .reference import reference_rhs
-from .runs import ROWS, traverse, variant_name
+from .runs import ROWS, kernel_form, traverse, variant_name
+from .runs_sums import runs_sums
 from .runs_build import GROUP, count_runs, fill_runs, fill_runs_in_segments
 
 class PairLoop:
@@ -27,7 +28,9 @@ class PairLoop:
 
     name = ""
     half_list = False   # whether the Verlet list holds each pair once
-    sums = np.zeros((RENORMALISATION, 0))    # the renormalisation sums (made on first use)
+
+    def __init__(self, sim):
+        self.sums = np.zeros((RENORMALISATION, sim.n))    # the renormalisation sums
 
     @staticmethod
     def applies(case) -> bool:
@@ -52,8 +55,6 @@ class PairLoop:
     def renormalisation(self, sim) -> None:
         """(grad rho)^L of the fluid into sim.GR (docs/method.md §5.2) and the correction
         matrices into sim.KC (§5.6), each where its array has columns."""
-        if self.sums.shape[1] != sim.n:
-            self.sums = np.zeros((RENORMALISATION, sim.n))
         self.pair_sums(sim, RENORMALISATION, self.sums)
         density_gradients(sim.n, self.sums, sim.GR if sim.antuono else sim.no_gradients, sim.KC,
                           sim.c.correction == RKGC)
@@ -71,6 +72,7 @@ class ReferenceLoop(PairLoop):
         return case.solver.pair_loop == "reference"
 
     def __init__(self, sim):
+        super().__init__(sim)
         self.power = np.zeros((3, sim.n))    # the powers particle by particle
 
     def rhs(self, sim):
@@ -87,9 +89,10 @@ class ReferenceLoop(PairLoop):
 
 
 class RunsLoop(PairLoop):
-    """The half list split into thread chunks with equal numbers of stored pairs; each chunk's
-    slice of a buffer (the density gradient and the shifting sums), and the groups' runs with
-    each chunk's columns of bufc (the right-hand side and the continuity pass)."""
+    """The groups' runs in thread chunks with equal numbers of stored pairs, each chunk with its
+    columns of bufc (the right-hand side and the continuity pass) and of sums_buf (the
+    renormalisation sums); the half list in chunks of its own, each with its slice of
+    shift_buf (the shifting sums)."""
 
     name = "runs"
     half_list = True
@@ -99,14 +102,17 @@ class RunsLoop(PairLoop):
         return case.solver.pair_loop == "runs"
 
     def __init__(self, sim, chunks: int):
+        super().__init__(sim)
         n = sim.n
         kid, diffuse, correction = sim.c.kid, sim.c.delta > 0.0, sim.c.correction
         self.rhs_variant = variant_name(True, kid, diffuse, correction)
+        self.kernel_form = kernel_form(kid)
+        self.sums_buf = np.zeros((RENORMALISATION, 0))   # runs_sums' chunk columns
         self.continuity_variant = variant_name(False, kid, diffuse, correction)
         self.power_chunk = np.zeros((chunks, 2))
         self.bounds = np.zeros(chunks + 1, np.int64)
         self.offsets = np.zeros(chunks + 1, np.int64)
-        self.buf = np.zeros((0, RENORMALISATION))
+        self.buf = np.zeros(0)                          # bufc's memory
         self.shift_buf = np.zeros((0, SHIFT))
         ng = (n + GROUP - 1) // GROUP
         self.run_start = np.zeros(ng + 1, np.int32)    # total runs: ~1.2 per particle
@@ -139,17 +145,13 @@ class RunsLoop(PairLoop):
         reach = np.zeros(chunks, np.int64)
         chunk_reach(sim.n, sim.nbr_start, sim.nbr, self.bounds, reach)
         self.offsets[1:] = np.cumsum(reach - self.bounds[:-1])
-        if self.offsets[-1] > self.buf.shape[0]:
-            self.buf = None
-            self.buf = np.zeros((int(1.05 * self.offsets[-1]) + 64, RENORMALISATION))
         longest = int(np.diff(sim.nbr_start).max()) if sim.n else 0
         if self.run_words.shape[1] < 6 * longest + 96:    # a group's words: at most its pairs
             self.run_words = np.zeros((chunks, 6 * longest + 96), np.int64)
 
     def _build_runs(self, sim):
         """Each group's runs, chunks of groups with equal numbers of stored pairs, and each
-        chunk's columns of bufc (a view of buf's memory: the passes that use buf run at other
-        times)."""
+        chunk's columns of bufc (a view of buf's memory) and of sums_buf."""
         n, ng, chunks = sim.n, self.run_start.size - 1, self.chunks
         self.gbounds = balanced_bounds(sim.nbr_start[np.minimum(np.arange(ng + 1) * GROUP, n)],
                                        chunks)
@@ -176,11 +178,14 @@ class RunsLoop(PairLoop):
                       self.run_start, self.run_ranges, reach)
         self.goffsets[0] = 0
         self.goffsets[1:] = np.cumsum(reach - self.gbounds[:-1] * GROUP)
+        if self.goffsets[-1] > self.sums_buf.shape[1]:
+            self.sums_buf = None
+            self.sums_buf = np.zeros((RENORMALISATION, int(1.05 * self.goffsets[-1]) + 64))
         need = ROWS * int(self.goffsets[-1])
         if need > self.buf.size:
             self.buf = None
-            self.buf = np.zeros((need // RENORMALISATION + 64, RENORMALISATION))
-        self.bufc = self.buf.reshape(-1)[:need].reshape(ROWS, need // ROWS)
+            self.buf = np.zeros(int(1.05 * need) + 256)
+        self.bufc = self.buf[:need].reshape(ROWS, need // ROWS)
 
     def _traverse(self, sim, variant):
         return traverse(variant, sim.F, sim.GR, sim.KC, sim.UVG, sim.n, sim.n_wall, sim.nbr_start,
@@ -195,13 +200,21 @@ class RunsLoop(PairLoop):
         return self._traverse(sim, self.continuity_variant)[3]
 
     def pair_sums(self, sim, columns, S):
-        c, rows = sim.c, int(self.offsets[-1])
-        if columns == SHIFT and rows > self.shift_buf.shape[0]:
+        """The renormalisation sums over the runs (sphcli.solver.pairs.runs_sums); the
+        shifting's from the half list (sphcli.solver.pair_sums)."""
+        c = sim.c
+        if columns == RENORMALISATION:
+            runs_sums(self.kernel_form, sim.F, sim.n, sim.nbr_start, sim.nbr, c.kid, c.h,
+                      c.sigma_h4, self.gbounds, self.goffsets, self.run_start, self.run_ranges,
+                      self.has_ghosts, self.sums_buf, S)
+            return
+        rows = int(self.offsets[-1])
+        if rows > self.shift_buf.shape[0]:
             self.shift_buf = None
             self.shift_buf = np.zeros((int(1.05 * rows) + 64, SHIFT))
         symmetric_sums(sim.F, sim.n, sim.nbr_start, sim.nbr, c.kid, c.h, c.sigma_h4,
                        c.shift_w_dx, c.shift_R, c.shift_n, columns, self.bounds, self.offsets,
-                       self.buf if columns == RENORMALISATION else self.shift_buf, S)
+                       self.shift_buf, S)
 
 
 def pair_loop_for(sim, chunks: int) -> PairLoop:

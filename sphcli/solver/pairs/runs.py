@@ -40,7 +40,7 @@ from .terms import (diffusion, diffusion_power, ghost_velocity, ghost_viscous_po
 
 # The loop's partial sums may be reassociated (vectorised sums over a run) and contracted
 # (FMA): the sums differ from the reference traversal's in the last bits only.
-_FAST = {"reassoc", "contract", "nsz"}
+FASTMATH = {"reassoc", "contract", "nsz"}
 # bufc rows: u_ij.gradW V, force x V, force y V, diffusion sum V
 ROWS = 4
 
@@ -86,8 +86,8 @@ def _member_against(b0, b1, b2, b3, b4, kid, me, xj, yj, uj, vj, pj, rhoj, grxj,
 
 
 @nb.njit(cache=True, inline="always")
-def _add_to(acc_i, q, b0, b1, b2, b3, b4, diffuse):
-    """Member q's sums over one run added to its row of acc_i."""
+def add_to_row(acc_i, q, b0, b1, b2, b3, b4, diffuse):
+    """Member q's sums over one run added to its row of acc_i (the fifth if `diffuse`)."""
     acc_i[q, 0] += b0
     acc_i[q, 1] += b1
     acc_i[q, 2] += b2
@@ -150,10 +150,10 @@ def _group_against_run(full, kid, diffuse, correction, Xa, Ya, Ua, Va, Pa, RHOa,
             B2[t] -= y0 + y1 + y2 + y3
         if diffuse:
             B3[t] -= d0 + d1 + d2 + d3
-    _add_to(acc_i, 0, a00, a01, a02, a03, a04, diffuse)
-    _add_to(acc_i, 1, a10, a11, a12, a13, a14, diffuse)
-    _add_to(acc_i, 2, a20, a21, a22, a23, a24, diffuse)
-    _add_to(acc_i, 3, a30, a31, a32, a33, a34, diffuse)
+    add_to_row(acc_i, 0, a00, a01, a02, a03, a04, diffuse)
+    add_to_row(acc_i, 1, a10, a11, a12, a13, a14, diffuse)
+    add_to_row(acc_i, 2, a20, a21, a22, a23, a24, diffuse)
+    add_to_row(acc_i, 3, a30, a31, a32, a33, a34, diffuse)
     return cnt
 
 
@@ -311,10 +311,15 @@ WRITTEN_OUT = {"wc2": WENDLAND_C2, "gaussian": RENORMALIZED_GAUSSIAN}
 _CORRECTION_NAMES = [name if i else "standard" for name, i in CORRECTIONS.items()]
 
 
-def variant_name(full: bool, kid: int, diffuse: bool, correction: int = 0) -> str:
-    kernel = "gaussian" if kid == GAUSSIAN else next(
+def kernel_form(kid: int) -> str:
+    """The kernel's part of a variant's name: wc2, gaussian (both Gaussian kernels) or
+    anykernel."""
+    return "gaussian" if kid == GAUSSIAN else next(
         (k for k, v in WRITTEN_OUT.items() if v == kid), "anykernel")
-    return "_".join(("rhs" if full else "continuity", kernel,
+
+
+def variant_name(full: bool, kid: int, diffuse: bool, correction: int = 0) -> str:
+    return "_".join(("rhs" if full else "continuity", kernel_form(kid),
                      "diffusion" if diffuse else "plain", _CORRECTION_NAMES[correction]))
 
 
@@ -335,7 +340,7 @@ def _compiled(stage: str, name: str):
             py = _finish_source(full, diffuse)
         py.__name__ = py.__qualname__ = key
         compiled = nb.njit(cache=True, parallel=True,
-                           fastmath=_FAST if stage == "accumulate" else False)(py)
+                           fastmath=FASTMATH if stage == "accumulate" else False)(py)
         if stage == "accumulate":
             compiled = compile_in_child(compiled, tail_folded)
         _COMPILED[key] = compiled
