@@ -45,7 +45,8 @@ def every_variant() -> list[list[str]]:
 
 
 def _warm_one(sets: list[str]) -> None:
-    """In this process: a tiny tank with `sets`, both passes evaluated once."""
+    """In this process: a tiny tank with `sets`, both passes and the renormalisation sums
+    evaluated once."""
     from ..case import case_from_dict
     from .simulation import Simulation
 
@@ -54,6 +55,7 @@ def _warm_one(sets: list[str]) -> None:
     sim.evaluate()
     if case.time.integrator == "kdk":
         sim.evaluate_continuity()
+    sim.loop.renormalisation(sim)      # the kernel form's renormalisation sums, any options
 
 
 def warm(option_sets: list[list[str]], jobs: int) -> list[tuple[list[str], float, int, str]]:
