@@ -34,7 +34,7 @@ from ..cached_compile import compile_in_child
 from ..constants import CORRECTIONS
 from ..fields import P, RHO, SUPPORT_Q2, VOL, rows_to_read
 from ..neighbours import slice_row
-from .runs_build import GROUP
+from .runs_build import GROUP, group_span
 from .terms import (diffusion, diffusion_power, ghost_velocity, ghost_viscous_power, matrix_of,
                     partner_terms, wall_work, within_support)
 
@@ -193,8 +193,7 @@ def _accumulate_source(full, kernel, diffuse, correction):
             npair = 0
             power = 0.0
             for g in range(gbounds[c], gbounds[c + 1]):
-                i0 = g * GROUP
-                k = min(GROUP, n - i0)
+                i0, k = group_span(g, n)
                 acc_i[:] = 0.0
                 for r in range(run_start[g], run_start[g + 1]):
                     ja, jb = runs[r, 0] - lo, runs[r, 1] - lo

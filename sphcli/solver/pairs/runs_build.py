@@ -16,6 +16,13 @@ _ONE = np.uint64(1)
 
 
 @nb.njit(cache=True, inline="always")
+def group_span(g, n):
+    """Group g's first particle and its size (GROUP, or fewer for the last group of n)."""
+    i0 = g * GROUP
+    return i0, min(GROUP, n - i0)
+
+
+@nb.njit(cache=True, inline="always")
 def _bit_position(b):
     """The position of the single set bit of the uint64 b (exact: a power of two is a float)."""
     return int(math.log2(float(b)))

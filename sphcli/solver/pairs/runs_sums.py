@@ -18,7 +18,7 @@ from ..kernel_gradient import kernel_gradient
 from ..neighbours import slice_row
 from ..pair_sums import RENORMALISATION, renormalisation_terms
 from .runs import FASTMATH, WRITTEN_OUT, add_to_row, tail_folded
-from .runs_build import GROUP
+from .runs_build import GROUP, group_span
 
 
 @nb.njit(cache=True, inline="always")
@@ -94,8 +94,7 @@ def _runs_sums_source(kernel):
             B3, B4 = buf[3, o:o_end], buf[4, o:o_end]
             acc = np.zeros((GROUP, RENORMALISATION))
             for g in range(gbounds[c], gbounds[c + 1]):
-                i0 = g * GROUP
-                k = min(GROUP, n - i0)
+                i0, k = group_span(g, n)
                 acc[:] = 0.0
                 for r in range(run_start[g], run_start[g + 1]):
                     ja, jb = runs[r, 0] - lo, runs[r, 1] - lo
