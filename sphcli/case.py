@@ -100,6 +100,9 @@ class Discretization(_Model):
     lateral: Literal["mirror", "periodic"] = "mirror"     # side walls, or period L (§6.4)
     ghost_velocity: Literal["free_slip", "no_slip"] = "free_slip"   # mirrors' u_G (§6.5)
     gradient_correction: Literal["none", "rkgc", "ccsph"] = "none"   # pressure, continuity (§5.6)
+    # the walls' push on the fluid within dx/2 of them, a0 = wall_repulsion * c0^2/dx at the
+    # wall (§6.6): 0 off; 0.04 holds the bottom row at dx/h 0.222
+    wall_repulsion: float = _finite(0.0, ge=0, le=0.1)
     shifting: Shifting = Field(default_factory=Shifting)
 
     @field_validator("density_diffusion", mode="before")

@@ -86,6 +86,12 @@ def test_run_warns_in_one_line_when_the_wall_is_not_repulsive(tmp_path):
     res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(tmp_path / "b"),
                               "--set", "discretization.dx_h=0.18", *common])
     assert res.exit_code == 0 and "not repulsive" not in res.output, res.output
+    # the walls' push (docs/method.md §6.6) makes the same case's wall repulsive
+    res = runner.invoke(app, ["run", "cases/smoke.yaml", "--out", str(tmp_path / "c"),
+                              "--set", "discretization.kernel=cubic_spline",
+                              "--set", "discretization.dx_h=0.18",
+                              "--set", "discretization.wall_repulsion=0.02", *common])
+    assert res.exit_code == 0 and "not repulsive" not in res.output, res.output
 
 
 @pytest.mark.parametrize("dx_h", DX_H)

@@ -98,6 +98,7 @@ LEGAL = {
                                                {"form": "sun2017", "R": 0.0, "correct": False}],
     "ghost_hydrostatic": [True, False], "lateral": ["mirror", "periodic"],
     "ghost_velocity": ["free_slip", "no_slip"], "gradient_correction": ["none", "rkgc", "ccsph"],
+    "wall_repulsion": [0.0, 0.02, 0.1],
     "periods": [0.01, 1, 3.0], "cfl": [0.5, 1, 2.0],
     "integrator": ["rk4", "kdk"],
     "energy_every": [1, 10], "snapshot_every": [0.005, 0.1, 0.5], "vtu": [True, False],

@@ -19,10 +19,11 @@ def stored_run(path, case_yaml, status=RunStatus.FINISHED):
 
 
 def older_yaml(case):
-    """The case as a version before the shifting, eta^2, lateral, ghost-velocity and
-    gradient-correction options would have stored it."""
+    """The case as a version before the shifting, eta^2, lateral, ghost-velocity,
+    gradient-correction and wall-repulsion options would have stored it."""
     d = case.model_dump()
-    for key in ("shifting", "viscous_eta2", "lateral", "ghost_velocity", "gradient_correction"):
+    for key in ("shifting", "viscous_eta2", "lateral", "ghost_velocity", "gradient_correction",
+                "wall_repulsion"):
         del d["discretization"][key]
     return yaml.safe_dump(d, sort_keys=False)
 

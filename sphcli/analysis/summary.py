@@ -58,6 +58,8 @@ def scheme_label(case) -> str:
         parts.append(d.ghost_velocity.replace("_", "-") + " ghosts")
     if d.gradient_correction != "none":
         parts.append(d.gradient_correction.upper())
+    if d.wall_repulsion > 0:
+        parts.append(f"wall push κ{d.wall_repulsion:g}")
     return " + ".join(parts) or "plain"
 
 

@@ -35,6 +35,8 @@ class SolverConstants(NamedTuple):
     periodic: bool      # lateral: periodic sides of period L instead of walls (method.md §6.4)
     no_slip: bool       # ghost_velocity: no_slip, u_G = -u at the mirrors (method.md §6.5)
     correction: int     # gradient_correction: CORRECTIONS[name] (method.md §5.6, §5.7)
+    wall_push: float    # wall_repulsion's a0 = kappa c0^2/dx (0: off; method.md §6.6)
+    wall_reach: float   # its range r0 = dx/2
     skin: float         # Verlet skin (absolute length)
     shifting: bool      # delta+-SPH particle shifting after each step (docs/method.md §5.4)
     shift_R: float      # R and n of the shifting weight 1 + R (W_ij / W(dx))^n
@@ -59,6 +61,7 @@ def constants_from_case(case) -> SolverConstants:
         ghost_hydrostatic=bool(d.ghost_hydrostatic),
         periodic=d.lateral == "periodic", no_slip=d.ghost_velocity == "no_slip",
         correction=CORRECTIONS[d.gradient_correction],
+        wall_push=float(d.wall_repulsion) * case.c0 ** 2 / case.dx, wall_reach=0.5 * case.dx,
         skin=float(case.solver.neighbour_skin) * h,
         eta2=float(d.viscous_eta2) * h * h,
         shifting=d.shifting.form != "none", shift_R=float(d.shifting.R), shift_n=int(d.shifting.n),

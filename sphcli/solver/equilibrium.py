@@ -91,4 +91,4 @@ def wall_warning(case, shifts=(0.1, 0.2, 0.4)) -> str | None:
         return None
     return (f"the bottom wall is not repulsive for {d.kernel} at dx/h = {d.dx_h:g}: a bottom row "
             f"moved {s:g} dx towards it feels {worst:+.3g} of its weight (docs/method.md §6.3); "
-            "particles may cross the bottom")
+            "particles may cross the bottom; discretization.wall_repulsion holds them (§6.6)")

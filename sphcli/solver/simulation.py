@@ -30,6 +30,7 @@ from .pairs.reference import reference_rhs
 from .pair_sums import SHIFT as SHIFT_COLUMNS
 from .shifting import apply_shift, surface_regions
 from .stage import prepare_stage
+from .wall_repulsion import add_wall_repulsion
 
 CELLS_PER_RADIUS = 2    # cells of half the search radius: 5x5 of them cover 6.25 r^2, not 9 r^2
 DENSITY_BAND = 0.2  # |rho/rho0 - 1| beyond this stops the run (hydrostatic range is gH/c0^2 = 1 %)
@@ -208,7 +209,16 @@ class Simulation:
         out = self.loop.rhs(self)
         self.pairs = int(out[0])
         self.power, self.power_wall, self.power_diff = (float(p) for p in out[1:])
+        if self.c.wall_push > 0.0:
+            self.power_wall += self._wall_repulsion(self.F, self.du, self.dv, np.zeros(0))
         self.rhs_evaluations += 1
+
+    def _wall_repulsion(self, F, du, dv, power) -> float:
+        """The walls' push (docs/method.md §6.6) at the state F added to du, dv (and each
+        particle's power to `power` unless it is empty); their total power."""
+        c = self.c
+        return add_wall_repulsion(self.n, F[X], F[Y], F[U], F[V], F[M], du, dv, c.L, c.H,
+                                  not c.periodic, c.wall_reach, c.wall_push, power)
 
     def evaluate_continuity(self):
         """drho/dt alone at the current state (and self.power_diff): the kick-drift-kick
@@ -378,8 +388,11 @@ class Simulation:
         nbr = np.zeros(count_neighbours(*grid, start), np.int32)
         fill_neighbours(*grid, start, nbr)
         power = np.zeros((3, n))
+        du, dv = np.zeros(n), np.zeros(n)
         reference_rhs(F, n, self.n_wall, start, nbr, self.pc, self.GR, self.KC, UVG,
-                      np.zeros(n), np.zeros(n), np.zeros(n), power)
+                      du, dv, np.zeros(n), power)
+        if c.wall_push > 0.0:
+            self._wall_repulsion(F, du, dv, power[1])
         return dict(nu=power[0], wall=power[1], diff=power[2])
 
     def fluid(self, copy: bool = True) -> dict[str, np.ndarray]:
