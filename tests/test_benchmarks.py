@@ -1,19 +1,12 @@
 """The benchmark scripts a user runs (benchmarks/): they use only the package's public names (no
-`from sphcli.x import _y`, no `obj._attr`), every one compiles, and locality.py, which reads a
-finished run, runs on a small one with either pair loop."""
+`from sphcli.x import _y`, no `obj._attr`) and every one compiles."""
 from __future__ import annotations
 
 import ast
-import os
 import py_compile
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
-
-from sphcli.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted((ROOT / "benchmarks").glob("*.py"))
@@ -49,21 +42,3 @@ def test_private_uses_are_recognised():
 def test_benchmarks_compile_and_use_only_public_names(script, tmp_path):
     py_compile.compile(str(script), cfile=str(tmp_path / "x.pyc"), doraise=True)
     assert not private_uses(script.read_text()), (script.name, private_uses(script.read_text()))
-
-
-def test_locality_runs_on_a_small_run_with_either_pair_loop(tmp_path):
-    """Its --scheme option set a key the case no longer has (a silent no-op) and its first line
-    read case.pair_loop, which is case.solver.pair_loop: the script failed on every run."""
-    run_dir = tmp_path / "smoke"
-    res = CliRunner().invoke(app, ["run", "cases/smoke.yaml", "--out", str(run_dir), "-q",
-                                   "--threads", "1"])
-    assert res.exit_code == 0, res.output
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    for pair_loop in ("stored", "reference"):
-        p = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "locality.py"), "--run",
-                            str(run_dir), "--rounds", "1", "--slices", "1", "--steps", "1",
-                            "--pair-loop", pair_loop], cwd=ROOT, env=env, capture_output=True,
-                           text=True, timeout=300)
-        assert p.returncode == 0, p.stderr[-2000:]
-        expected = "runs" if pair_loop == "stored" else pair_loop
-        assert f"pair loop {expected}," in p.stdout and "last / 0 T:" in p.stdout

@@ -85,6 +85,24 @@ def test_the_readme_is_at_most_300_lines():
     assert n <= MAX_README_LINES, f"README.md has {n} lines (at most {MAX_README_LINES})"
 
 
+def exit_codes(text: str) -> list[tuple[str, str]]:
+    """(code, the first word of four or more letters of its meaning) after "Exit codes:"."""
+    listed = " ".join(text.split()).split("Exit codes:")[1].split(". ")[0]
+    return [(code, re.search(r"[A-Za-z]{4,}", meaning).group(0)) for code, meaning in
+            re.findall(r"(?:^|[;:,] )(\d+) ([^;,]+)", listed.strip())]
+
+
+def test_the_readme_lists_the_exit_codes_that_the_help_lists():
+    """Both give 0, 1, 2, 3 and 130, each with the same meaning."""
+    from typer.testing import CliRunner
+
+    from sphcli.cli import app
+
+    in_help = exit_codes(CliRunner().invoke(app, ["--help"], terminal_width=200).output)
+    assert [c for c, _ in in_help] == ["0", "1", "2", "3", "130"], in_help
+    assert exit_codes(README.read_text()) == in_help
+
+
 def tracked_files() -> list[Path]:
     if not (ROOT / ".git").exists():
         pytest.skip("not a git checkout")
