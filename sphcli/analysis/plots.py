@@ -338,12 +338,14 @@ def plot_close_pairs(rows, case, path) -> Path:
     ym = np.concatenate([r["ym"] for r in rows]) / H
     tm = np.concatenate([np.full(r["xm"].size, r["periods"]) for r in rows])
     if xm.size:
+        late_first = np.argsort(-tm, kind="stable")     # the first pairs drawn over the later
+        xm, ym, tm = xm[late_first], ym[late_first], tm[late_first]
         sc = ax.scatter(xm, ym, c=tm, s=6, cmap="viridis", vmin=0.0, vmax=tmax)
         fig.colorbar(sc, ax=ax, label="t / T", shrink=0.8)
     ax.set_aspect("equal")
     ax.set_xlabel("x / H")
     ax.set_ylabel("y / H")
-    ax.set_title(f"Pairs closer than {rows[0]['within']:g} dx, {run_label(case)}", fontsize=9)
+    ax.set_title(f"Pairs closer than {rows[0]['within']:g} dx\n{run_label(case)}", fontsize=9)
     t = [r["periods"] for r in rows]
     for key, style in (("bottom", "-"), ("left", "--"), ("right", ":")):
         at.plot(t, [r[key] for r in rows], ls=style, color="C0", label=f"nearest to {key} wall")
