@@ -93,16 +93,13 @@ class Discretization(_Model):
     dx_h: float = _finite(0.5, gt=0, le=1)
     viscous_term: Literal["monaghan", "morris"] = "monaghan"
     viscous_eta2: float = _finite(0.01, gt=0, le=1)   # eta^2 / h^2 of the viscous term (§5.1)
-    # delta = 0: off. A plain number is the Molteni-Colagrossi form with that delta (the key's
-    # meaning before it became a section)
+    # delta = 0: off. A plain number: the Molteni-Colagrossi form with that delta (as it once was)
     density_diffusion: DensityDiffusion = DensityDiffusion(delta=0.0)
     ghost_hydrostatic: bool = True
     lateral: Literal["mirror", "periodic"] = "mirror"     # side walls, or period L (§6.4)
     ghost_velocity: Literal["free_slip", "no_slip"] = "free_slip"   # mirrors' u_G (§6.5)
     gradient_correction: Literal["none", "rkgc", "ccsph"] = "none"   # pressure, continuity (§5.6)
-    # the walls' push on the fluid within dx/2 of them, a0 = wall_repulsion * c0^2/dx at the
-    # wall (§6.6): 0 off; 0.04 holds the bottom row at dx/h 0.222
-    wall_repulsion: float = _finite(0.0, ge=0, le=0.1)
+    wall_repulsion: float = _finite(0.0, ge=0, le=0.1)   # walls' push a0 dx/c0^2 (§6.6); 0 off
     shifting: Shifting = Field(default_factory=Shifting)
 
     @field_validator("density_diffusion", mode="before")
